@@ -1,0 +1,249 @@
+"""Every physical number of the twin, with its source.
+
+Sources are the paper's labels (``Table_Parameter``, ``Table_Symbol``, section names of
+``paper/aersom.tex``), a datasheet of the named hardware, or ``assumed: <why>``.
+Derived constants are computed here, never typed twice. SI units throughout.
+
+Each group is a frozen dataclass with defaults so a robot configuration can override
+a field (``dataclasses.replace``) without editing this file; the module-level instances
+(``VEHICLE``, ``ARM``, ...) are the paper's robot.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+GRAVITY_M_S2 = 9.81  # Table_Symbol: g = 9.81
+E3 = (0.0, 0.0, 1.0)  # Table_Symbol: e_3
+
+
+@dataclass(frozen=True, kw_only=True)
+class VehicleParams:
+    """The tilted hexarotor (System Overview, Table_Parameter, Eq.FlightDyn.*)."""
+
+    total_mass_kg: float = 8.875  # System Overview + Table_Parameter M: m_s, measured by scale
+    inertia_B_kgm2: tuple[float, float, float] = (0.1560, 0.1568, 0.2908)  # Table_Parameter M: J_b (CAD)
+    tilt_deg: float = 30.0  # Table_Symbol alpha; System Overview
+    rotor_spacing_m: float = 1.200  # System Overview: symmetrical rotor spacing 1200 mm (motor-to-opposite-motor)
+    # D of Eq.FlightDyn.3: vehicle centre to the tilt centre of rotor 1 (along x_B). Half the spacing.
+    # H of Eq.FlightDyn.3: tilt centre to the rotor-propeller centre.
+    # assumed: the motor sits 40 mm above the arm tube on its tilted mount (typical EOLO V5210 mount height).
+    rotor_offset_H_m: tuple[float, float, float] = (0.0, 0.0, 0.040)
+    # c_F of Eq.FlightDyn.5. assumed: a 17x6.2 in propeller gives ~25 N at ~5000 rpm (523.6 rad/s)
+    # on the EOLO V5210 (typical static-thrust tables for 17 in carbon props), so c_F = 25/523.6^2.
+    thrust_coeff_N_s2: float = 25.0 / 523.6**2
+    # c_tau of Eq.FlightDyn.6. assumed: drag-torque/thrust ratio of 0.016 m, typical for 17 in props.
+    torque_coeff_Nm_s2: float = 0.016 * 25.0 / 523.6**2
+    # assumed: V5210 ~340 KV on 6S (22.2 V nominal) loaded to ~6600 rpm -> 690 rad/s max.
+    rotor_speed_max_rad_s: float = 690.0
+    # assumed: ESCs cannot spin a prop backwards; a small idle floor is 0 so the allocation may fully unload a rotor.
+    rotor_speed_min_rad_s: float = 0.0
+    # assumed: first-order motor+prop time constant 40 ms (17 in props on 50 A ESCs: 30-60 ms).
+    motor_time_constant_s: float = 0.040
+    # assumed: rotor-propeller group mass for the visual/inertial split of the body (V5210 ~ 0.24 kg + prop).
+    rotor_group_mass_kg: float = 0.28
+    # assumed: landing gear foot offset below the centre (wire of the robust flight test attaches here).
+    landing_gear_foot_B_m: tuple[float, float, float] = (0.0, 0.30, -0.32)
+
+    @property
+    def tilt_rad(self) -> float:
+        return math.radians(self.tilt_deg)
+
+    @property
+    def rotor_offset_D_m(self) -> tuple[float, float, float]:
+        return (self.rotor_spacing_m / 2.0, 0.0, 0.0)
+
+    @property
+    def inertia_matrix_B_kgm2(self) -> np.ndarray:
+        return np.diag(self.inertia_B_kgm2)
+
+    @property
+    def rotor_speed_sq_max(self) -> float:
+        return self.rotor_speed_max_rad_s**2
+
+    @property
+    def weight_n(self) -> float:
+        return self.total_mass_kg * GRAVITY_M_S2
+
+
+@dataclass(frozen=True, kw_only=True)
+class ManipulatorParams:
+    """Rotary mechanism + soft arm lumped as in Eq.FlightControl.0 (Table_Parameter m_m, J_m)."""
+
+    mass_kg: float = 2.497  # Table_Parameter m_m
+    inertia_kgm2: tuple[float, float, float] = (0.0276, 0.1150, 0.1418)  # Table_Parameter J_m (about its CoM)
+    # assumed: the rotary joint axis (y_B) passes 0.18 m below the body centre, under the hub.
+    p_BM_m: tuple[float, float, float] = (0.0, 0.0, -0.18)
+    # assumed: rigid link from the rotary joint to the soft-arm base, along x_M. Chosen so J_m's
+    # yy/zz components (0.115/0.142 kg m^2) match a 2.5 kg assembly whose mass spreads to ~0.35 m.
+    link_length_m: float = 0.35
+    gear_ratio: float = 5.0  # System Overview: transmission ratio approximately 1:5
+    # Dynamixel XH540-W270-R datasheet: stall torque 9.9 N m at 12 V, no-load 46 rpm at 12 V.
+    servo_stall_torque_Nm: float = 9.9
+    servo_no_load_speed_rad_s: float = 46.0 * 2.0 * math.pi / 60.0
+    # Robust Flight Test / fig_Exp1_Snapshot: the rotary mechanism rotates with 0.48 rad/s.
+    profile_speed_rad_s: float = 0.48
+    # assumed: Dynamixel profile acceleration setting giving a 0.2 s ramp to 0.48 rad/s.
+    profile_accel_rad_s2: float = 2.4
+    # assumed: drag chains and the support plates bound the joint to +-120 deg.
+    angle_limit_deg: float = 120.0
+    # assumed: the Dynamixel's position loop (P 800 / D 0 in register units) as joint-side gains.
+    servo_kp_Nm_rad: float = 400.0
+    servo_kd_Nm_s_rad: float = 25.0
+    servo_ki_Nm_rad_s: float = 40.0
+
+    @property
+    def joint_speed_max_rad_s(self) -> float:
+        return self.servo_no_load_speed_rad_s / self.gear_ratio
+
+    @property
+    def joint_torque_max_Nm(self) -> float:
+        return self.servo_stall_torque_Nm * self.gear_ratio
+
+
+@dataclass(frozen=True, kw_only=True)
+class SoftArmParams:
+    """The pneumatic soft arm (Soft Structure, Eq.ForwardKin.2-7, Eq.IKArm.1-4)."""
+
+    length_m: float = 0.165  # Soft Structure: Ø68 x 165 mm without actuation
+    diameter_m: float = 0.068  # Soft Structure
+    mass_kg: float = 0.151  # Soft Structure: total weight about 151 g
+    holder_pitch_m: float = 0.015  # Constant Curvature Model Validation: holders every 15 mm
+    # h of Table_Symbol: radius of the chamber axes. assumed and calibrated: the paper gives the
+    # workspace (fig_forwardKin(c): 138 x 158 x 42 mm) but not h or the contraction range. A grid
+    # search over (h, l_min) with l_max = 165 mm (experiments/workspace.py) gives h = 12 mm and
+    # l_min = 145 mm (12 % contraction): 138.6 x 155.2 x 42.7 mm. Three Ø20 mm bellows at 12 mm
+    # radius fit inside the Ø68 mm arm with the chain-mail layer and membranes around them.
+    chamber_radius_h_m: float = 0.012
+    chamber_length_min_m: float = 0.145
+    # Soft Structure: bellows are depressurised to shorten; free length = arm length.
+    chamber_length_max_m: float = 0.165
+    # G2BK1268S 12 V vacuum pump: max vacuum about -60 kPa (datasheet class of 12 V micro diaphragm pumps).
+    pressure_min_kpa: float = -60.0
+    pressure_max_kpa: float = 0.0  # atmospheric: the chambers are only depressurised
+    # SMC ZSE30A: range 0 to -101 kPa, repeatability +-0.2 % F.S. -> noise sigma ~0.2 kPa.
+    pressure_sensor_noise_kpa: float = 0.2
+    pressure_sensor_range_kpa: tuple[float, float] = (-101.0, 0.0)
+    # assumed: 12V-H103 micro ON/OFF valves switched by PWM at 50 Hz (relay board limit ~100 Hz).
+    valve_pwm_hz: float = 50.0
+    # Table_Parameter: k_i, k_d of Eq.ArmControl.3
+    k_i: float = 0.15
+    k_d: float = 0.5
+
+    @property
+    def n_holders(self) -> int:
+        return int(round(self.length_m / self.holder_pitch_m))
+
+    @property
+    def chamber_angles_rad(self) -> tuple[float, float, float]:
+        """Angle of chamber i in the x-y plane of S0 (Eq.IKArm.4: chamber 1 on +y_S0)."""
+        return tuple(2.0 * math.pi / 3.0 * i + math.pi / 2.0 for i in range(3))  # type: ignore[return-value]
+
+
+@dataclass(frozen=True, kw_only=True)
+class FlightControlParams:
+    """Gains of the robust flight controller (Table_Parameter)."""
+
+    kp_diag: tuple[float, ...] = (20.0, 20.0, 20.0, 0.3, 0.3, 0.3)  # K_p = M^-1 diag(20 I3, 0.3 I3)
+    kv_diag: tuple[float, ...] = (12.0, 12.0, 12.0, 0.2, 0.2, 0.2)  # K_v = M^-1 diag(12 I3, 0.2 I3)
+    ke_diag: tuple[float, ...] = (1.2, 1.2, 1.2, 0.25, 0.25, 0.25)  # K_e = diag(1.2 I3, 0.25 I3)
+    rate_hz: float = 200.0  # Experimental Settings: flight controller at 200 Hz
+
+
+@dataclass(frozen=True, kw_only=True)
+class ArmControlParams:
+    rate_hz: float = 20.0  # Experimental Settings: soft-arm controller at 20 Hz
+    # Eq.ArmControl.5 state boundaries (mm)
+    state_edges_mm: tuple[float, ...] = (-8.0, -2.0, -0.5, 0.5, 2.0, 8.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class MotionCaptureParams:
+    """OptiTrack over a wireless router (Experimental Settings)."""
+
+    rate_hz: float = 120.0  # assumed: OptiTrack Prime streaming at 120 Hz
+    latency_s: float = 0.010  # assumed: ~5 ms tracking + ~5 ms Wi-Fi hop
+    position_noise_m: float = 0.0003  # assumed: sub-millimetre OptiTrack noise
+    attitude_noise_rad: float = math.radians(0.05)  # assumed
+
+
+@dataclass(frozen=True, kw_only=True)
+class EndEffectorParams:
+    gripper_opening_max_m: float = 0.042  # fig_Exp3_Snapshot(a): maximum opening 42 mm
+    gripper_mass_kg: float = 0.12  # assumed: XC330-T288 (23 g) + printed fingers and bracket
+    camera_probe_mass_kg: float = 0.06  # assumed: small USB camera in a printed probe
+    bolt_installer_mass_kg: float = 0.16  # assumed: XC330-T288 spindle drive + M18 socket
+    # assumed: XC330-T288-T no-load 114 rpm at 12 V drives gripper and spindle
+    spindle_speed_rad_s: float = 114.0 * 2.0 * math.pi / 60.0
+    spindle_stall_torque_Nm: float = 0.92  # XC330-T288-T datasheet: 0.92 N m at 12 V
+
+
+@dataclass(frozen=True, kw_only=True)
+class TaskParams:
+    line_diameter_m: float = 0.009  # fig_Exp3_Snapshot(a): transmission line width 9 mm
+    line_push_force_n: float = 15.0  # Dynamic Transmission-Line Grasping: ~15 N pushes
+    bolt_diameter_m: float = 0.018  # Peg-in-Hole: M18 x 50 mm
+    bolt_length_m: float = 0.050
+    bolt_thread_pitch_m: float = 0.0025  # ISO 261 coarse pitch of M18
+    hole_diameter_m: float = 0.0356  # Peg-in-Hole: 35.6 mm
+    hole_chamfer_deg: float = 8.0  # Peg-in-Hole: upper surface inclined ~8 deg
+    hole_play_m: float = 0.0088  # Peg-in-Hole: play of +-8.8 mm
+    blade_contact_points: int = 20  # fig_Exp4_Snapshot: 20 random points
+
+
+@dataclass(frozen=True, kw_only=True)
+class BatteryParams:
+    capacity_mah: float = 16000.0  # Discussions: 16000mAh-6S-25C LiPo
+    cells: int = 6
+    voltage_full_v: float = 25.0  # Discussions: 25.0 V -> 22.5 V in about 8.4 min
+    voltage_end_v: float = 22.5
+    endurance_s: float = 8.4 * 60.0
+
+
+@dataclass(frozen=True, kw_only=True)
+class SimParams:
+    physics_rate_hz: float = 1000.0  # DESIGN.md: 1 kHz physics
+
+
+VEHICLE = VehicleParams()
+MANIPULATOR = ManipulatorParams()
+SOFT_ARM = SoftArmParams()
+FLIGHT_CONTROL = FlightControlParams()
+ARM_CONTROL = ArmControlParams()
+MOCAP = MotionCaptureParams()
+END_EFFECTOR = EndEffectorParams()
+TASK = TaskParams()
+BATTERY = BatteryParams()
+SIM = SimParams()
+
+# Paper figures the twin is compared against (kept here so experiments and tests share them).
+PAPER_WORKSPACE_MM = {"length_mm": 138.0, "width_mm": 158.0, "height_mm": 42.0}  # fig_forwardKin(c)
+
+__all__ = [
+    "GRAVITY_M_S2",
+    "VehicleParams",
+    "ManipulatorParams",
+    "SoftArmParams",
+    "FlightControlParams",
+    "ArmControlParams",
+    "MotionCaptureParams",
+    "EndEffectorParams",
+    "TaskParams",
+    "BatteryParams",
+    "SimParams",
+    "VEHICLE",
+    "MANIPULATOR",
+    "SOFT_ARM",
+    "FLIGHT_CONTROL",
+    "ARM_CONTROL",
+    "MOCAP",
+    "END_EFFECTOR",
+    "TASK",
+    "BATTERY",
+    "SIM",
+    "PAPER_WORKSPACE_MM",
+]
+
