@@ -1,61 +1,50 @@
 """``aersom-twin`` command line. ``--json`` prints exactly one JSON object on stdout; logs go to
-stderr. Exit status: 0 success, 1 ran but failed its goal or invalid input, 2 usage error."""
+stderr. Exit status: 0 success, 1 ran but failed its goal or invalid input, 2 usage error.
+
+Each subcommand lives beside the subsystem it drives, in a module listed in ``COMMAND_MODULES``
+that defines ``add_parser(subparsers)``; it sets ``handler`` (args -> exit code) with
+``set_defaults`` and imports heavy packages inside the handler, so ``--help`` stays fast.
+"""
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 
-from aersom_twin import experiments
+COMMAND_MODULES: list[str] = [
+    "aersom_twin.experiments._cli",
+]
 
-# Subcommands register here: name -> (add_arguments, handler). Handlers return the exit code.
-Handler = Callable[[argparse.Namespace], int]
 
-
-def _print_json(obj: object) -> None:
-    sys.stdout.write(json.dumps(obj, indent=None, allow_nan=False) + "\n")
+def print_json(obj: object) -> None:
+    """The one JSON object a ``--json`` command prints on stdout."""
+    sys.stdout.write(json.dumps(obj, allow_nan=False) + "\n")
     sys.stdout.flush()
 
 
-def _fail(message: str) -> int:
+def fail(message: str) -> int:
+    """One-line reason on stderr; exit status 1."""
     sys.stderr.write(f"aersom-twin: {message}\n")
     return 1
 
 
-def _cmd_experiment(args: argparse.Namespace) -> int:
-    try:
-        module = experiments.load(args.name)
-    except KeyError as exc:
-        return _fail(str(exc.args[0]))
-    report = module.run(seed=args.seed)
-    ok = getattr(module, "passed", lambda r: True)(report)
-    if args.json:
-        _print_json(report)
-    else:
-        print(module.render(report))
-    return 0 if ok else 1
-
-
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="aersom-twin", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="aersom-twin", description=(__doc__ or "").splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-
-    p = sub.add_parser("experiment", help="reproduce one of the paper's experiments on the twin")
-    p.add_argument("name", help="one of: " + ", ".join(sorted(experiments.EXPERIMENTS)))
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(handler=_cmd_experiment)
+    for name in COMMAND_MODULES:
+        importlib.import_module(name).add_parser(sub)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        return args.handler(args)
+        return int(args.handler(args))
     except KeyboardInterrupt:
-        return _fail("interrupted")
+        return fail("interrupted")
 
 
 if __name__ == "__main__":

@@ -80,6 +80,9 @@ class ManipulatorParams:
     # assumed: rigid link from the rotary joint to the soft-arm base, along x_M. Chosen so J_m's
     # yy/zz components (0.115/0.142 kg m^2) match a 2.5 kg assembly whose mass spreads to ~0.35 m.
     link_length_m: float = 0.35
+    # assumed: centre of mass of the rotating assembly (gear 1.4 kg at the joint, link, arm, tool)
+    # on x_M, 0.10 m from the joint axis. Used by the model builder and by W_m (Eq.FlightControl.0).
+    com_M_m: tuple[float, float, float] = (0.10, 0.0, 0.0)
     gear_ratio: float = 5.0  # System Overview: transmission ratio approximately 1:5
     # Dynamixel XH540-W270-R datasheet: stall torque 9.9 N m at 12 V, no-load 46 rpm at 12 V.
     servo_stall_torque_Nm: float = 9.9

@@ -1,0 +1,31 @@
+"""``aersom-twin experiment NAME [--seed N] [--json]``."""
+
+from __future__ import annotations
+
+import argparse
+
+from aersom_twin import experiments
+
+
+def _run(args: argparse.Namespace) -> int:
+    from aersom_twin.cli import fail, print_json
+
+    try:
+        module = experiments.load(args.name)
+    except KeyError as exc:
+        return fail(str(exc.args[0]))
+    report = module.run(seed=args.seed)
+    ok = getattr(module, "passed", lambda r: True)(report)
+    if args.json:
+        print_json(report)
+    else:
+        print(module.render(report))
+    return 0 if ok else 1
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("experiment", help="reproduce one of the paper's experiments on the twin")
+    p.add_argument("name", help="one of: " + ", ".join(sorted(experiments.EXPERIMENTS)))
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.set_defaults(handler=_run)
