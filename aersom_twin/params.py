@@ -182,6 +182,13 @@ class EndEffectorParams:
     # assumed: XC330-T288-T no-load 114 rpm at 12 V drives gripper and spindle
     spindle_speed_rad_s: float = 114.0 * 2.0 * math.pi / 60.0
     spindle_stall_torque_Nm: float = 0.92  # XC330-T288-T datasheet: 0.92 N m at 12 V
+    # Tool lengths: arm tip S1 to the tool point E, along z_S1 (T_S1E is a pure translation).
+    # assumed: fig_endEffector shows each tool about as long as the Ø68 mm arm is wide or longer;
+    # camera probe ~100 mm (USB camera + contact cap), gripper ~90 mm to the finger pads,
+    # bolt installer ~120 mm to the socket face (spindle drive + M18 socket).
+    camera_probe_length_m: float = 0.100
+    gripper_length_m: float = 0.090
+    bolt_installer_length_m: float = 0.120
 
 
 @dataclass(frozen=True, kw_only=True)
