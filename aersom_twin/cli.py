@@ -16,6 +16,7 @@ from collections.abc import Sequence
 
 COMMAND_MODULES: list[str] = [
     "aersom_twin.experiments._cli",
+    "aersom_twin.dashboard._cli",
 ]
 
 

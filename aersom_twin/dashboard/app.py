@@ -1,0 +1,146 @@
+"""The dashboard application: one viser server, one shared live twin, the panels.
+
+``Dashboard(cfg)`` starts everything (server on ``cfg.host``, sim thread, scene stream, GUI
+refresh thread); ``stop()`` ends it. Every browser tab sees the same twin; control actions go
+through ``Dashboard.control`` (the live twin's single lock); a GUI callback's exception is
+caught at this boundary (``guarded``) and shown to the user who caused it as a notification,
+leaving the twin running.
+"""
+
+from __future__ import annotations
+
+import functools
+import logging
+import threading
+import time
+from collections.abc import Callable
+from typing import Any
+
+import viser
+
+from aersom_twin.dashboard.config import ServeConfig
+from aersom_twin.dashboard.runtime import History, LiveTwin
+from aersom_twin.dashboard.scene import SceneSync
+
+log = logging.getLogger("aersom_twin.dashboard")
+
+
+class UserError(Exception):
+    """Bad input from the GUI: shown to the user as a notification, nothing else happens."""
+
+
+class Dashboard:
+    def __init__(self, cfg: ServeConfig) -> None:
+        from aersom_twin.dashboard import panels, twin_setup
+
+        self.cfg = cfg
+        self.server = viser.ViserServer(host=cfg.host, port=cfg.port, label="AeRSoM twin", verbose=False)
+        self.port = self.server.get_port()
+        self.setup = twin_setup.LiveSetup(default_scene=cfg.default_scene)
+        self.history = History(panels.plots.CHANNELS, int(cfg.plot_window_s * cfg.history_rate_hz))
+        self.live = LiveTwin(
+            self.setup.make_twin,
+            tick_s=cfg.sim_tick_s,
+            max_lag_s=cfg.max_lag_s,
+            history=self.history,
+            history_rate_hz=cfg.history_rate_hz,
+            sampler=panels.plots.sample,
+        )
+        self.live.on_event(lambda level, msg: self.notify_all("Twin", msg, level=level))
+        self.scene = SceneSync(self.server, self.live, rate_hz=cfg.scene_rate_hz, trail_length=cfg.trail_length)
+        self.scene.build(self.live.twin)
+        self.server.scene.set_up_direction("+z")
+        self.server.scene.add_grid("/ground", width=10.0, height=10.0, cell_size=0.5, position=(0.0, 0.0, 0.0))
+
+        @self.server.on_client_connect
+        def _(client: viser.ClientHandle) -> None:
+            client.camera.position = self.setup.camera_position
+            client.camera.look_at = self.setup.camera_look_at
+            client.camera.up_direction = (0.0, 0.0, 1.0)
+
+        self._tickers: list[tuple[float, Callable[[], None]]] = []
+        self.status = panels.status.StatusPanel(self)
+        tabs = self.server.gui.add_tab_group()
+        self.panels: dict[str, Any] = {}
+        for name, icon, factory in panels.TABS:
+            tab = tabs.add_tab(name, icon=icon)
+            with tab:
+                try:
+                    self.panels[name] = factory(self)
+                except Exception:  # a panel whose subsystem is broken must not take the dashboard down
+                    log.exception("panel %s failed to build", name)
+                    self.server.gui.add_markdown(f"**{name} unavailable**: see the server log.")
+        self._stop = threading.Event()
+        self.live.start()
+        self.scene.start()
+        self._ui_thread = threading.Thread(target=self._ui_loop, name="aersom-twin-ui", daemon=True)
+        self._ui_thread.start()
+
+    # ---- plumbing shared by panels ----------------------------------------------------------
+    @property
+    def control(self) -> threading.RLock:
+        """The one lock every control action takes (serialises tabs, panels and the sim step)."""
+        return self.live.lock
+
+    def every(self, period_s: float, fn: Callable[[], None]) -> None:
+        """Run ``fn`` about every ``period_s`` on the GUI refresh thread."""
+        self._tickers.append((period_s, fn))
+
+    def notify(self, client: Any, title: str, body: str, *, level: str = "info") -> None:
+        color = {"error": "red", "warning": "yellow", "success": "green"}.get(level, "blue")
+        if client is None:
+            self.notify_all(title, body, level=level)
+            return
+        try:
+            client.add_notification(title, body, color=color, auto_close_seconds=None if level == "error" else 8.0)
+        except Exception:
+            log.exception("notification failed")
+
+    def notify_all(self, title: str, body: str, *, level: str = "info") -> None:
+        for client in list(self.server.get_clients().values()):
+            self.notify(client, title, body, level=level)
+
+    def guarded(self, title: str) -> Callable[[Callable[[Any], None]], Callable[[Any], None]]:
+        """Decorator for GUI callbacks: a ``UserError`` or any exception becomes a notification
+        to the client who acted; nothing propagates into viser or the sim thread."""
+
+        def deco(fn: Callable[[Any], None]) -> Callable[[Any], None]:
+            @functools.wraps(fn)
+            def wrapper(event: Any) -> None:
+                client = getattr(event, "client", None)
+                try:
+                    fn(event)
+                except UserError as exc:
+                    self.notify(client, title, str(exc), level="error")
+                except Exception as exc:
+                    log.exception("%s failed", title)
+                    self.notify(client, title, f"{type(exc).__name__}: {exc}", level="error")
+
+            return wrapper
+
+        return deco
+
+    def _ui_loop(self) -> None:
+        last: dict[int, float] = {}
+        while not self._stop.wait(0.05):
+            now = time.perf_counter()
+            for i, (period, fn) in enumerate(list(self._tickers)):
+                if now - last.get(i, 0.0) >= period:
+                    last[i] = now
+                    try:
+                        fn()
+                    except Exception:
+                        log.exception("GUI refresh failed")
+
+    def stop(self) -> None:
+        self._stop.set()
+        for p in self.panels.values():
+            close = getattr(p, "close", None)
+            if callable(close):
+                try:
+                    close()
+                except Exception:
+                    log.exception("panel close failed")
+        self.scene.stop()
+        self.live.stop()
+        self.server.stop()

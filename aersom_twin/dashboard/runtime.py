@@ -1,0 +1,290 @@
+"""The live twin behind the dashboard: one shared ``Twin`` stepped in real time by a background
+thread, whatever the browsers do.
+
+``LiveTwin`` owns the thread, the single control lock (every control action from any tab or
+panel runs under it, so actions are serialised and never interleave with a physics step), the
+pacing against the wall clock, the real-time factor, the battery model, the latest snapshot the
+scene/GUI threads read, and the history ring buffer the live charts draw. A ``Driver`` decides
+what one step means: the manual driver just steps the twin; a mission driver (mission runner)
+steps its phases. A callback or driver error is caught here and reported, never allowed to end
+the thread.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+import traceback
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from aersom_twin.dashboard.battery import BatteryModel, BatteryReading
+
+log = logging.getLogger("aersom_twin.dashboard")
+
+
+class Driver(Protocol):
+    """What the real-time loop advances. ``step(duration_s)`` must advance the twin by that much
+    sim time; ``done`` tells the loop to hand control back to the manual driver."""
+
+    name: str
+
+    def step(self, duration_s: float) -> None: ...
+
+    @property
+    def done(self) -> bool: ...
+
+
+class ManualDriver:
+    """Steps the twin with whatever references and commands the Manual panel set."""
+
+    name = "manual"
+    done = False
+
+    def __init__(self, twin: Any) -> None:
+        self.twin = twin
+
+    def step(self, duration_s: float) -> None:
+        self.twin.step(duration_s)
+
+
+@dataclass(frozen=True, kw_only=True)
+class LiveSnapshot:
+    """What the scene and panels draw; taken by the sim thread right after a step.
+
+    ``poses``: [(body, p_I (3,), quat_wxyz (4,))]; ``state``/``sensors`` the twin's
+    TwinState/Sensors; ``rtf`` real-time factor over the last few seconds; ``battery`` reading;
+    ``driver`` name of the active driver; ``diverged`` the twin's reason or None; ``error`` the
+    last loop error in words (or None); ``extra`` driver-specific values (mission phase...)."""
+
+    t_s: float
+    wall_s: float
+    poses: list
+    state: Any
+    sensors: Any
+    rtf: float
+    battery: BatteryReading
+    driver: str
+    diverged: str | None
+    error: str | None
+    extra: dict = field(default_factory=dict)
+
+
+class History:
+    """Fixed-length ring buffer of named scalar channels sampled at sim time (for uPlot)."""
+
+    def __init__(self, channels: list[str], length: int) -> None:
+        self.channels = list(channels)
+        self._index = {c: i for i, c in enumerate(self.channels)}
+        self._data = np.full((len(channels) + 1, length), np.nan)
+        self._n = 0
+        self._length = length
+        self._lock = threading.Lock()
+
+    def append(self, t_s: float, values: dict[str, float]) -> None:
+        with self._lock:
+            col = self._n % self._length
+            self._data[:, col] = np.nan
+            self._data[0, col] = t_s
+            for k, v in values.items():
+                i = self._index.get(k)
+                if i is not None:
+                    self._data[i + 1, col] = v
+            self._n += 1
+
+    def clear(self) -> None:
+        with self._lock:
+            self._data[:] = np.nan
+            self._n = 0
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """Chronological copies: ``{"t": (n,), channel: (n,)}``."""
+        with self._lock:
+            n = min(self._n, self._length)
+            start = self._n % self._length if self._n > self._length else 0
+            idx = (np.arange(n) + start) % self._length
+            out = self._data[:, idx].copy()
+        return {"t": out[0], **{c: out[i + 1] for i, c in enumerate(self.channels)}}
+
+
+Sampler = Callable[[Any, Any, Any], dict[str, float]]
+
+
+class LiveTwin:
+    """A twin stepped in real time by a daemon thread.
+
+    ``make_twin()`` builds the configured twin (controllers attached, reset to its start pose);
+    ``sampler(twin, state, sensors)`` returns the chart values of one instant.
+    """
+
+    def __init__(
+        self,
+        make_twin: Callable[[], Any],
+        *,
+        tick_s: float = 0.01,
+        max_lag_s: float = 0.25,
+        history: History | None = None,
+        history_rate_hz: float = 25.0,
+        sampler: Sampler | None = None,
+    ) -> None:
+        self.lock = threading.RLock()
+        self._make_twin = make_twin
+        self.tick_s = tick_s
+        self.max_lag_s = max_lag_s
+        self.history = history
+        self._history_dt = 1.0 / history_rate_hz
+        self._sampler = sampler
+        self.battery = BatteryModel()
+        self.twin = make_twin()
+        self.driver: Driver = ManualDriver(self.twin)
+        self.error: str | None = None
+        self.dropped_s = 0.0
+        self._listeners: list[Callable[[str, str], None]] = []
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._rtf_window: deque[tuple[float, float]] = deque()
+        self._next_sample_t = -1.0
+        self.snapshot: LiveSnapshot = self._take_snapshot(time.perf_counter(), 1.0)
+        self.steps = 0
+
+    # ---- life cycle -------------------------------------------------------------------------
+    def start(self) -> None:
+        if self._thread is not None:
+            return
+        self._thread = threading.Thread(target=self._loop, name="aersom-twin-sim", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+        self._thread = None
+
+    @property
+    def running(self) -> bool:
+        return self._thread is not None and self._thread.is_alive()
+
+    def on_event(self, fn: Callable[[str, str], None]) -> None:
+        """``fn(level, message)`` for loop events (driver finished, errors); level info|warning|error."""
+        self._listeners.append(fn)
+
+    def _emit(self, level: str, message: str) -> None:
+        for fn in list(self._listeners):
+            try:
+                fn(level, message)
+            except Exception:  # a listener must not kill the loop
+                log.exception("event listener failed")
+
+    # ---- control ----------------------------------------------------------------------------
+    def set_driver(self, driver: Driver | None) -> None:
+        """Hand stepping to ``driver`` (None: back to manual). Call under ``lock``."""
+        with self.lock:
+            self.driver = driver if driver is not None else ManualDriver(self.twin)
+            self._resync()
+
+    def replace_twin(self, twin: Any) -> None:
+        """Swap in a new twin (a mission builds its own); manual driver on it."""
+        with self.lock:
+            self.twin = twin
+            self.driver = ManualDriver(twin)
+            self._next_sample_t = -1.0
+            if self.history is not None:
+                self.history.clear()
+            self._resync()
+
+    def reset(self) -> None:
+        """A fresh twin from ``make_twin`` (after a divergence or on request)."""
+        with self.lock:
+            self.replace_twin(self._make_twin())
+            self.error = None
+
+    def _resync(self) -> None:
+        self._wall0 = time.perf_counter()
+        self._sim0 = float(self.twin.time_s)
+
+    # ---- loop -------------------------------------------------------------------------------
+    def _loop(self) -> None:
+        with self.lock:
+            self._resync()
+        next_wall = time.perf_counter()
+        while not self._stop.is_set():
+            next_wall += self.tick_s
+            try:
+                self._tick()
+            except Exception as exc:  # never let one bad step end the real-time loop
+                self.error = f"{type(exc).__name__}: {exc}"
+                log.error("sim loop error: %s\n%s", self.error, traceback.format_exc())
+                self._emit("error", f"Twin step failed: {self.error}; back to manual control.")
+                with self.lock:
+                    self.driver = ManualDriver(self.twin)
+                    self._resync()
+            now = time.perf_counter()
+            delay = next_wall - now
+            if delay > 0:
+                self._stop.wait(delay)
+            else:
+                next_wall = now  # overrun: start the next tick now, the clock catch-up below absorbs it
+
+    def _tick(self) -> None:
+        with self.lock:
+            twin = self.twin
+            now = time.perf_counter()
+            target = self._sim0 + (now - self._wall0)
+            behind = target - twin.time_s
+            if behind > self.max_lag_s:
+                # Too slow to keep up: drop the time rather than spiral; shows as RTF < 1.
+                self.dropped_s += behind - self.tick_s
+                self._sim0 = twin.time_s + self.tick_s - (now - self._wall0)
+                behind = self.tick_s
+            if twin.diverged is None and behind > 0:
+                dt_phys = 1.0 / twin.config.physics_rate_hz if hasattr(twin, "config") else 0.001
+                n = int(behind / dt_phys + 1e-9)
+                if n > 0:
+                    self.driver.step(n * dt_phys)
+                    self.steps += 1
+                    if self.driver.done:
+                        name = self.driver.name
+                        self.driver = ManualDriver(self.twin)
+                        self._emit("info", f"{name} finished")
+            self.snapshot = self._take_snapshot(now, self._measure_rtf(now, twin.time_s))
+
+    def _measure_rtf(self, wall_s: float, sim_s: float, window_s: float = 5.0) -> float:
+        w = self._rtf_window
+        if w and sim_s < w[-1][1]:
+            w.clear()  # twin replaced or reset: start a new window
+        w.append((wall_s, sim_s))
+        while len(w) > 2 and wall_s - w[0][0] > window_s:
+            w.popleft()
+        dw = w[-1][0] - w[0][0]
+        return (w[-1][1] - w[0][1]) / dw if dw > 0.5 else float("nan")
+
+    def _take_snapshot(self, wall_s: float, rtf: float) -> LiveSnapshot:
+        twin = self.twin
+        state = twin.state()
+        sensors = twin.sensors()
+        self.battery.update(state.t_s, state.rotor_speed_rad_s)
+        if self.history is not None and self._sampler is not None and state.t_s >= self._next_sample_t:
+            self._next_sample_t = state.t_s + self._history_dt
+            try:
+                self.history.append(state.t_s, self._sampler(twin, state, sensors))
+            except Exception as exc:
+                log.warning("chart sampler failed: %s", exc)
+        extra_fn = getattr(self.driver, "extra", None)
+        return LiveSnapshot(
+            t_s=float(state.t_s),
+            wall_s=wall_s,
+            poses=twin.body_poses(),
+            state=state,
+            sensors=sensors,
+            rtf=rtf,
+            battery=self.battery.reading(),
+            driver=self.driver.name,
+            diverged=twin.diverged,
+            error=self.error,
+            extra=extra_fn() if callable(extra_fn) else {},
+        )

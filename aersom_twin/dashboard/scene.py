@@ -1,0 +1,136 @@
+"""3D scene sync: the robot drawn from the MuJoCo model, its poses streamed to every browser.
+
+Meshes are sent once (geoms merged per body by ``sim.meshes.body_meshes``); afterwards only
+poses change, all bodies of one frame inside ``server.atomic()`` so a browser never shows half
+an update. A daemon thread streams at ``scene_rate_hz`` from the latest ``LiveSnapshot``; it
+also draws the end-effector trail and the flight target. Replay uses the same body handles
+(``show_poses``) with the live stream paused.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections import deque
+from typing import Any
+
+import numpy as np
+
+log = logging.getLogger("aersom_twin.dashboard")
+
+
+def _rgb_opacity(rgba) -> tuple[tuple[int, int, int], float | None]:
+    r = np.clip(np.asarray(rgba, dtype=float), 0.0, 1.0)
+    rgb = tuple(int(round(255 * c)) for c in r[:3])
+    a = float(r[3]) if len(r) > 3 else 1.0
+    return rgb, (a if a < 0.999 else None)
+
+
+class SceneSync:
+    """Robot bodies under ``/robot``; ``frames_sent`` counts streamed pose frames (for the
+    30 Hz figure); ``paused`` stops the live stream (replay drives the bodies instead)."""
+
+    def __init__(self, server: Any, live: Any, *, rate_hz: float = 30.0, trail_length: int = 200) -> None:
+        self.server = server
+        self.live = live
+        self.rate_hz = rate_hz
+        self.frames_sent = 0
+        self.paused = False
+        self._handles: dict[str, Any] = {}
+        self._built_for: Any = None
+        self._trail: deque[np.ndarray] = deque(maxlen=trail_length)
+        self._trail_handle: Any = None
+        self.show_trail = True
+        self._target_handle: Any = None
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._lock = threading.Lock()
+
+    # ---- meshes -----------------------------------------------------------------------------
+    def build(self, twin: Any) -> None:
+        """(Re)send the meshes of ``twin``'s bodies. Called again when the twin is replaced."""
+        from aersom_twin.sim.meshes import body_meshes
+
+        with self._lock:
+            for h in self._handles.values():
+                h.remove()
+            self._handles.clear()
+            for body, mesh, rgba in body_meshes(twin):
+                rgb, opacity = _rgb_opacity(rgba)
+                self._handles[body] = self.server.scene.add_mesh_simple(
+                    f"/robot/{body}",
+                    vertices=np.asarray(mesh.vertices, dtype=np.float32),
+                    faces=np.asarray(mesh.faces, dtype=np.uint32),
+                    color=rgb,
+                    opacity=opacity,
+                    flat_shading=False,
+                )
+            self._built_for = twin
+            self._trail.clear()
+
+    @property
+    def body_names(self) -> list[str]:
+        return list(self._handles)
+
+    # ---- streaming --------------------------------------------------------------------------
+    def start(self) -> None:
+        self._thread = threading.Thread(target=self._loop, name="aersom-twin-scene", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+
+    def _loop(self) -> None:
+        period = 1.0 / self.rate_hz
+        next_t = time.perf_counter()
+        last_t_s = None
+        n = 0
+        while not self._stop.is_set():
+            next_t += period
+            try:
+                if self.live.twin is not self._built_for:
+                    self.build(self.live.twin)
+                snap = self.live.snapshot
+                if not self.paused and snap.t_s != last_t_s:
+                    last_t_s = snap.t_s
+                    n += 1
+                    self.show_poses(snap.poses, trail_point=snap.state.p_IE, draw_trail=(n % 6 == 0))
+            except Exception:  # drawing must never stop; log and keep streaming
+                log.exception("scene sync failed")
+            delay = next_t - time.perf_counter()
+            if delay > 0:
+                self._stop.wait(delay)
+            else:
+                next_t = time.perf_counter()
+
+    def show_poses(self, poses, *, trail_point: np.ndarray | None = None, draw_trail: bool = False) -> None:
+        """Move every body to ``poses`` [(body, p_I (3,), quat_wxyz (4,))], in one atomic frame."""
+        with self._lock, self.server.atomic():
+            for body, p, q in poses:
+                h = self._handles.get(body)
+                if h is not None:
+                    h.position = p
+                    h.wxyz = q
+            if trail_point is not None:
+                self._trail.append(np.asarray(trail_point, dtype=np.float32))
+                if draw_trail and self.show_trail and len(self._trail) > 2:
+                    pts = np.asarray(self._trail, dtype=np.float32)
+                    seg = np.stack([pts[:-1], pts[1:]], axis=1)
+                    if self._trail_handle is None:
+                        self._trail_handle = self.server.scene.add_line_segments(
+                            "/trail", points=seg, colors=(250, 120, 20), thickness=2.0, thickness_units="screen"
+                        )
+                    else:
+                        self._trail_handle.points = seg
+        self.frames_sent += 1
+
+    def set_trail_visible(self, visible: bool) -> None:
+        self.show_trail = visible
+        if self._trail_handle is not None:
+            self._trail_handle.visible = visible
+
+    def clear_trail(self) -> None:
+        self._trail.clear()
