@@ -1,0 +1,256 @@
+"""Least-squares NURBS fit of a scattered, unordered point cloud ("End-Effector Trajectory
+Generation": the processed cloud is fitted by least squares to a NURBS surface, Eq.PointCloud.1).
+
+Imports numpy, scipy and the perception package only.
+
+Method
+------
+1. Parameterisation: the points are projected onto the cloud's principal plane (PCA); the two
+   in-plane coordinates, scaled to [0, 1], are (u, v). The plane normal is turned towards the
+   ``viewpoint`` (the camera, the origin of C by default) and (u, v) ordered so that
+   S_u x S_v points towards it.
+2. Control net: given, or chosen from the data: about ``points_per_control_point`` points per
+   unknown, split between u and v in the ratio of the cloud's extents, each side between
+   degree + 1 and ``max_control_per_side``.
+3. Least squares on the tensor-product B-spline basis (unit weights, so the rational surface is
+   linear in P_ij): minimise |A P - X|^2 + lambda E(P) with E the discrete thin-plate energy
+   of the control net (second differences uu, 2 uv, vv). lambda = ``smoothing`` x the mean
+   diagonal of A^T A, so the regulariser is light where there is data and fills holes smoothly
+   where there is none (against overfitting, as the paper asks). Sparse normal equations,
+   solved by a sparse LU.
+4. Parameter correction: each point's (u, v) is moved to its foot point on the fitted surface
+   (Gauss-Newton) and the net refitted, ``correction_iterations`` times.
+5. Residuals: distances from the points to their foot points on the final surface.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from aersom_twin.perception._errors import CloudError
+from aersom_twin.perception._nurbs import NurbsSurface, SurfaceFrame, clamped_uniform_knots
+
+ProgressCallback = Callable[[float, str], None]
+
+
+@dataclass(frozen=True, kw_only=True)
+class FitConfig:
+    """Parameters of ``fit_surface``. ``control_net`` None chooses it from the data."""
+
+    degree_u: int = 3
+    degree_v: int = 3
+    control_net: tuple[int, int] | None = None
+    points_per_control_point: float = 40.0
+    max_control_per_side: int = 40
+    smoothing: float = 1e-4
+    correction_iterations: int = 1
+    foot_point_iterations: int = 1
+    coverage_resolution: int = 48
+    max_points: int = 2_000_000
+
+
+@dataclass(frozen=True, kw_only=True)
+class FitReport:
+    """What the fit did. Residuals are point-to-surface distances of the points used."""
+
+    points_in: int
+    points_used: int
+    fit_time_s: float
+    rms_residual_mm: float
+    max_residual_mm: float
+    control_net: tuple[int, int]
+    degree: tuple[int, int]
+
+    def to_json(self) -> dict:
+        return {
+            "points_in": self.points_in,
+            "points_used": self.points_used,
+            "fit_time_s": self.fit_time_s,
+            "rms_residual_mm": self.rms_residual_mm,
+            "max_residual_mm": self.max_residual_mm,
+            "control_net": list(self.control_net),
+            "degree": list(self.degree),
+        }
+
+
+@dataclass(frozen=True, kw_only=True)
+class FitResult:
+    surface: NurbsSurface
+    report: FitReport
+    uv: np.ndarray  # (N, 2) foot-point parameters of the points used
+    residual_m: np.ndarray  # (N,) point-to-surface distances
+
+
+def validate_points(points: np.ndarray, *, min_points: int = 1, what: str = "point cloud") -> np.ndarray:
+    """(N, 3) finite float array or ``CloudError`` naming what is wrong."""
+    try:
+        X = np.asarray(points, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise CloudError(f"{what} is not numeric ({exc})") from exc
+    if X.ndim != 2 or X.shape[1] != 3:
+        raise CloudError(f"{what} must be an N x 3 array of x, y, z; got shape {X.shape}")
+    if X.shape[0] == 0:
+        raise CloudError(f"{what} is empty (0 points)")
+    bad = ~np.all(np.isfinite(X), axis=1)
+    if np.any(bad):
+        raise CloudError(f"{what} has {int(bad.sum())} points with NaN or infinite coordinates")
+    if X.shape[0] < min_points:
+        raise CloudError(f"{what} has {X.shape[0]} points, fewer than the {min_points} needed")
+    return X
+
+
+def _choose_net(n_points: int, extent: tuple[float, float], cfg: FitConfig) -> tuple[int, int]:
+    lo_u, lo_v = cfg.degree_u + 1, cfg.degree_v + 1
+    total = max(lo_u * lo_v, n_points / cfg.points_per_control_point)
+    aspect = max(extent[0], 1e-12) / max(extent[1], 1e-12)
+    nu = math.sqrt(total * aspect)
+    nv = total / max(nu, 1.0)
+    cap = cfg.max_control_per_side
+    return int(np.clip(round(nu), lo_u, cap)), int(np.clip(round(nv), lo_v, cap))
+
+
+def _thin_plate(nu: int, nv: int):
+    """Sparse matrix R with P^T R P = sum of squared second differences (uu, 2 uv, vv) of the net."""
+    import scipy.sparse as sp
+
+    def d2(n):
+        return sp.diags([np.ones(n - 2), -2.0 * np.ones(n - 2), np.ones(n - 2)], [0, 1, 2], shape=(n - 2, n))
+
+    def d1(n):
+        return sp.diags([-np.ones(n - 1), np.ones(n - 1)], [0, 1], shape=(n - 1, n))
+
+    Iu, Iv = sp.identity(nu), sp.identity(nv)
+    Duu = sp.kron(d2(nu), Iv) if nu > 2 else None
+    Dvv = sp.kron(Iu, d2(nv)) if nv > 2 else None
+    Duv = sp.kron(d1(nu), d1(nv))
+    R = 2.0 * (Duv.T @ Duv)
+    if Duu is not None:
+        R = R + Duu.T @ Duu
+    if Dvv is not None:
+        R = R + Dvv.T @ Dvv
+    return R.tocsc()
+
+
+def _coverage(uv: np.ndarray, res_u: int, res_v: int) -> np.ndarray:
+    from scipy import ndimage
+
+    grid = np.zeros((res_u, res_v), dtype=bool)
+    i = np.clip((uv[:, 0] * res_u).astype(int), 0, res_u - 1)
+    j = np.clip((uv[:, 1] * res_v).astype(int), 0, res_v - 1)
+    grid[i, j] = True
+    closed = ndimage.binary_closing(np.pad(grid, 2), structure=np.ones((3, 3)), iterations=1)[2:-2, 2:-2]
+    return ndimage.binary_fill_holes(closed | grid)
+
+
+def fit_surface(
+    points: np.ndarray,
+    config: FitConfig = FitConfig(),
+    *,
+    viewpoint: np.ndarray | None = None,
+    frame: SurfaceFrame = SurfaceFrame(),
+    progress: ProgressCallback | None = None,
+) -> FitResult:
+    """Fit a NURBS surface to scattered points (N, 3) in ``frame`` (camera frame C by default).
+
+    ``viewpoint`` (3,) in the same frame: the surface normal is oriented towards it (default the
+    frame origin, i.e. the camera). ``progress(fraction, message)`` is called between stages.
+    Raises ``CloudError`` for clouds that cannot define a surface."""
+    t0 = time.perf_counter()
+    say = progress or (lambda f, m: None)
+    cfg = config
+    X = validate_points(points)
+    n_in = X.shape[0]
+    if n_in > cfg.max_points:
+        raise CloudError(f"point cloud has {n_in} points; the fit accepts at most {cfg.max_points} (down-sample it first)")
+    if cfg.control_net is not None:
+        nu, nv = (int(x) for x in cfg.control_net)
+        if nu < cfg.degree_u + 1 or nv < cfg.degree_v + 1:
+            raise CloudError(
+                f"control net {nu} x {nv} is too small for degree ({cfg.degree_u}, {cfg.degree_v}); "
+                f"each side needs at least degree + 1"
+            )
+        needed = nu * nv
+    else:
+        needed = (cfg.degree_u + 1) * (cfg.degree_v + 1)
+    if n_in < needed:
+        raise CloudError(f"point cloud has {n_in} points, fewer than the {needed} control points of the net")
+
+    # 1. principal plane
+    say(0.02, "principal plane")
+    c = X.mean(axis=0)
+    Y = X - c
+    cov = (Y.T @ Y) / n_in
+    evals, evecs = np.linalg.eigh(cov)  # ascending
+    sig = np.sqrt(np.maximum(evals, 0.0))
+    if sig[2] <= 1e-9:
+        raise CloudError("all points coincide: a surface needs points spread over an area")
+    if sig[1] <= 1e-6 * sig[2]:
+        raise CloudError("all points lie on a line: a surface needs points spread over an area")
+    e1, e2, e3 = evecs[:, 2], evecs[:, 1], evecs[:, 0]
+    vp = np.zeros(3) if viewpoint is None else np.asarray(viewpoint, dtype=float)
+    if np.dot(e3, vp - c) < 0.0:
+        e3 = -e3
+    if np.dot(np.cross(e1, e2), e3) < 0.0:
+        e2 = -e2
+    s, t = Y @ e1, Y @ e2
+    s0, s1, t0_, t1 = s.min(), s.max(), t.min(), t.max()
+    uv = np.stack([(s - s0) / (s1 - s0), (t - t0_) / (t1 - t0_)], axis=1)
+
+    if cfg.control_net is None:
+        nu, nv = _choose_net(n_in, (s1 - s0, t1 - t0_), cfg)
+    p, q = cfg.degree_u, cfg.degree_v
+    ku, kv = clamped_uniform_knots(nu, p), clamped_uniform_knots(nv, q)
+    ones = np.ones((nu, nv))
+
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as sla
+
+    R = _thin_plate(nu, nv)
+
+    def solve(uv_: np.ndarray) -> NurbsSurface:
+        proto = NurbsSurface(degree_u=p, degree_v=q, knots_u=ku, knots_v=kv,
+                             control_points=np.zeros((nu, nv, 3)), weights=ones, frame=frame)
+        A, _, _ = proto.basis_matrices(uv_[:, 0], uv_[:, 1], False)
+        AT = A.T.tocsr()
+        AtA = (AT @ A).tocsc()
+        lam = cfg.smoothing * float(AtA.diagonal().mean())
+        M = (AtA + lam * R).tocsc()
+        try:
+            lu = sla.splu(M)
+        except RuntimeError as exc:  # singular: data cannot define the net
+            raise CloudError(f"the cloud cannot determine a {nu} x {nv} control net ({exc})") from exc
+        P = lu.solve(np.asarray(AT @ X))
+        if not np.all(np.isfinite(P)):
+            raise CloudError(f"the cloud cannot determine a {nu} x {nv} control net")
+        return NurbsSurface(degree_u=p, degree_v=q, knots_u=ku, knots_v=kv,
+                            control_points=P.reshape(nu, nv, 3), weights=ones, frame=frame)
+
+    stages = cfg.correction_iterations + 1
+    say(0.05, f"least squares {nu} x {nv} net on {n_in} points")
+    surf = solve(uv)
+    for k in range(cfg.correction_iterations):
+        say(0.05 + 0.8 * (k + 1) / stages, f"parameter correction {k + 1}/{cfg.correction_iterations}")
+        uv, _ = surf.closest_points(X, uv0=uv, iterations=cfg.foot_point_iterations)
+        surf = solve(uv)
+    say(0.9, "residuals")
+    uv, foot = surf.closest_points(X, uv0=uv, iterations=cfg.foot_point_iterations)
+    res = np.linalg.norm(X - foot, axis=1)
+    cov_grid = _coverage(uv, cfg.coverage_resolution, cfg.coverage_resolution)
+    surf = NurbsSurface(degree_u=p, degree_v=q, knots_u=ku, knots_v=kv, control_points=surf.control_points,
+                        weights=ones, frame=frame, coverage=cov_grid)
+    report = FitReport(
+        points_in=n_in,
+        points_used=n_in,
+        fit_time_s=time.perf_counter() - t0,
+        rms_residual_mm=float(np.sqrt(np.mean(res**2)) * 1e3),
+        max_residual_mm=float(res.max() * 1e3),
+        control_net=(nu, nv),
+        degree=(p, q),
+    )
+    say(1.0, "done")
+    return FitResult(surface=surf, report=report, uv=uv, residual_m=res)

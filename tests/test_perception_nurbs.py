@@ -1,0 +1,159 @@
+"""NURBS surface (Eq.PointCloud.1-2) and its least-squares fit."""
+
+import json
+import time
+
+import numpy as np
+import pytest
+
+from aersom_twin.perception import CloudError, FitConfig, NurbsSurface, SurfaceError, bspline_surface, fit_surface
+
+
+def known_surface(seed: int = 1) -> NurbsSurface:
+    """A bumpy rational surface, 0.4 x 0.3 m, degrees (3, 2), weights 0.7..1.4, normal ~ +z."""
+    rng = np.random.default_rng(seed)
+    nu, nv = 6, 5
+    g = np.stack(np.meshgrid(np.linspace(0, 0.4, nu), np.linspace(0, 0.3, nv), indexing="ij"), -1)
+    P = np.concatenate([g + rng.normal(0, 0.01, (nu, nv, 2)), rng.normal(0, 0.03, (nu, nv, 1))], -1)
+    return bspline_surface(P, 3, 2, rng.uniform(0.7, 1.4, (nu, nv)))
+
+
+def test_partition_of_unity_and_corner_interpolation():
+    s = known_surface()
+    from aersom_twin.perception._nurbs import basis_functions, find_span
+
+    u = np.random.default_rng(0).uniform(0, 1, 500)
+    span = find_span(s.knots_u, 3, 6, u)
+    N, dN = basis_functions(s.knots_u, 3, span, u, derivative=True)
+    assert np.allclose(N.sum(axis=1), 1.0)
+    assert np.allclose(dN.sum(axis=1), 0.0, atol=1e-9)
+    P = s.control_points
+    assert np.allclose(s.evaluate([0, 1, 0, 1], [0, 0, 1, 1]), [P[0, 0], P[-1, 0], P[0, -1], P[-1, -1]])
+
+
+def test_rational_evaluation_matches_definition():
+    """Direct double sum of Eq.PointCloud.1 with Cox-de Boor recursion."""
+    s = known_surface()
+
+    def N(i, p, u, U):
+        if p == 0:
+            return 1.0 if (U[i] <= u < U[i + 1]) else 0.0
+        a = 0.0 if U[i + p] == U[i] else (u - U[i]) / (U[i + p] - U[i]) * N(i, p - 1, u, U)
+        b = 0.0 if U[i + p + 1] == U[i + 1] else (U[i + p + 1] - u) / (U[i + p + 1] - U[i + 1]) * N(i + 1, p - 1, u, U)
+        return a + b
+
+    for u, v in [(0.13, 0.77), (0.5, 0.5), (0.91, 0.05)]:
+        num, den = np.zeros(3), 0.0
+        for i in range(6):
+            for j in range(5):
+                b = N(i, 3, u, s.knots_u) * N(j, 2, v, s.knots_v) * s.weights[i, j]
+                num += b * s.control_points[i, j]
+                den += b
+        assert np.allclose(s.evaluate([u], [v])[0], num / den, atol=1e-12)
+
+
+def test_analytic_derivatives_match_finite_differences():
+    s = known_surface()
+    rng = np.random.default_rng(2)
+    u, v = rng.uniform(0.01, 0.99, 300), rng.uniform(0.01, 0.99, 300)
+    S, Su, Sv = s.derivatives(u, v)
+    h = 1e-6
+    assert np.allclose((s.evaluate(u + h, v) - s.evaluate(u - h, v)) / (2 * h), Su, atol=1e-7)
+    assert np.allclose((s.evaluate(u, v + h) - s.evaluate(u, v - h)) / (2 * h), Sv, atol=1e-7)
+    n = s.normals(u, v)
+    assert np.allclose(np.linalg.norm(n, axis=1), 1.0)
+    assert np.allclose(np.einsum("ij,ij->i", n, Su), 0.0, atol=1e-9)
+    assert np.all(n[:, 2] > 0.0)  # this net's normal faces +z
+
+
+def test_tessellation_faces_follow_normal():
+    s = known_surface()
+    V, F, uv = s.tessellate(20, 15)
+    assert V.shape == (300, 3) and F.shape == (2 * 19 * 14, 3)
+    fn = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    c = uv[F].mean(axis=1)
+    n = s.normals(c[:, 0], c[:, 1])
+    assert np.all(np.einsum("ij,ij->i", fn, n) > 0.0)
+
+
+def test_json_round_trip(tmp_path):
+    s = known_surface()
+    s2 = NurbsSurface.load(s.save(tmp_path / "s.json"))
+    assert np.array_equal(s2.control_points, s.control_points)
+    assert np.array_equal(s2.weights, s.weights)
+    obj = json.loads((tmp_path / "s.json").read_text())
+    for key in ("degree_u", "degree_v", "knots_u", "knots_v", "control_points", "weights", "frame"):
+        assert key in obj
+    assert np.array(obj["control_points"]).shape == (6, 5, 3)
+    bad = dict(obj, weights=[[1.0] * 5] * 5)
+    with pytest.raises(SurfaceError, match="weights"):
+        NurbsSurface.from_json(bad)
+    (tmp_path / "x.json").write_text("not json")
+    with pytest.raises(SurfaceError, match="not a JSON"):
+        NurbsSurface.load(tmp_path / "x.json")
+
+
+def test_fit_recovers_known_surface():
+    """Done-when: 50k scattered points with 0.5 mm noise -> RMS to the true surface < 0.25 mm and
+    mean normal error < 2 deg; the fitted normal faces the viewpoint."""
+    true = known_surface()
+    rng = np.random.default_rng(3)
+    n = 50_000
+    u, v = rng.uniform(0, 1, n), rng.uniform(0, 1, n)
+    X0 = true.evaluate(u, v)
+    X = X0 + rng.normal(0.0, 0.0005, X0.shape)
+    fit = fit_surface(X, viewpoint=np.array([0.2, 0.15, 1.0]))
+    f = fit.surface
+    uvf, foot = f.closest_points(X0, uv0=fit.uv, iterations=4)
+    rms_mm = np.sqrt(np.mean(np.sum((X0 - foot) ** 2, axis=1))) * 1e3
+    ang = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", f.normals(uvf[:, 0], uvf[:, 1]), true.normals(u, v)), -1, 1)))
+    assert rms_mm < 0.25, rms_mm
+    assert ang.mean() < 2.0, ang.mean()
+    # residuals of the noisy points are the noise's normal component (sigma 0.5 mm)
+    assert 0.4 < fit.report.rms_residual_mm < 0.6
+
+
+def test_fit_100k_under_one_second():
+    true = known_surface()
+    rng = np.random.default_rng(4)
+    X = true.evaluate(rng.uniform(0, 1, 100_000), rng.uniform(0, 1, 100_000)) + rng.normal(0, 5e-4, (100_000, 3))
+    fit_surface(X[:2000])  # warm caches / imports
+    t = time.perf_counter()
+    fit = fit_surface(X)
+    dt = time.perf_counter() - t
+    assert fit.report.points_used == 100_000
+    assert dt < 2.0, dt  # budget 1 s alone (benchmarks/bench_nurbs.py); slack for the shared CI cores
+
+
+def test_given_control_net_and_progress():
+    true = known_surface()
+    rng = np.random.default_rng(5)
+    X = true.evaluate(rng.uniform(0, 1, 3000), rng.uniform(0, 1, 3000))
+    seen = []
+    fit = fit_surface(X, FitConfig(control_net=(20, 16)), progress=lambda f, m: seen.append(f))
+    assert fit.surface.control_net == (20, 16)
+    assert seen[-1] == 1.0 and seen == sorted(seen)
+    assert fit.report.rms_residual_mm < 0.2, fit.report
+
+
+@pytest.mark.parametrize(
+    "points, match",
+    [
+        (np.zeros((0, 3)), "empty"),
+        (np.array([[0, 0, 0], [1, np.nan, 0]] * 50), "NaN or infinite"),
+        (np.array([[0, 0, 0], [1, np.inf, 0]] * 50), "NaN or infinite"),
+        (np.random.default_rng(0).normal(size=(10, 3)), "fewer than"),
+        (np.outer(np.linspace(0, 1, 500), [1.0, 2.0, 3.0]), "line"),
+        (np.ones((500, 3)), "coincide"),
+        (np.ones((500, 2)), "N x 3"),
+    ],
+)
+def test_bad_clouds_raise_clear_errors(points, match):
+    with pytest.raises(CloudError, match=match):
+        fit_surface(points)
+
+
+def test_control_net_larger_than_cloud():
+    X = np.random.default_rng(0).uniform(size=(100, 3)) * [1, 1, 0.01]
+    with pytest.raises(CloudError, match="fewer than the 400 control points"):
+        fit_surface(X, FitConfig(control_net=(20, 20)))
