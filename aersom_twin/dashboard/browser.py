@@ -1,0 +1,95 @@
+"""Drive the dashboard from a real browser: start ``aersom-twin serve`` in a subprocess on a
+free 127.0.0.1 port, and open it in Debian's chromium through Playwright (the launch flags of
+DESIGN.md "Testing in a real browser"). Used by the browser test and the dashboard benchmark;
+needs the ``test`` extra (playwright) only when a browser is opened."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.request
+from collections.abc import Iterator
+from pathlib import Path
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--use-gl=swiftshader",
+    "--enable-unsafe-swiftshader",
+]
+
+
+def free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+class ServeProcess:
+    """``aersom-twin serve`` as a child process; ``url``; ``log()`` its stderr so far."""
+
+    def __init__(self, *, missions: Path, recordings: Path, port: int | None = None, extra: list[str] | None = None):
+        self.port = port or free_port()
+        self.url = f"http://127.0.0.1:{self.port}"
+        self._log = tempfile.NamedTemporaryFile("w+", prefix="aersom-serve-", suffix=".log", delete=False)
+        cmd = [sys.executable, "-m", "aersom_twin.cli", "serve", "--host", "127.0.0.1", "--port", str(self.port),
+               "--missions", str(missions), "--recordings", str(recordings), *(extra or [])]
+        env = dict(os.environ, PYTHONUNBUFFERED="1")
+        self.proc = subprocess.Popen(cmd, stdout=self._log, stderr=subprocess.STDOUT, env=env)
+
+    def wait_ready(self, timeout_s: float = 90.0) -> None:
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < timeout_s:
+            if self.proc.poll() is not None:
+                raise RuntimeError(f"serve exited with {self.proc.returncode}:\n{self.log()}")
+            if "dashboard at" in self.log():
+                try:
+                    urllib.request.urlopen(self.url, timeout=2).read(100)
+                    return
+                except OSError:
+                    pass
+            time.sleep(0.2)
+        raise TimeoutError(f"serve not ready after {timeout_s} s:\n{self.log()}")
+
+    def log(self) -> str:
+        return Path(self._log.name).read_text(errors="replace")
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        with contextlib.suppress(OSError):
+            os.unlink(self._log.name)
+
+
+@contextlib.contextmanager
+def chromium_page(url: str, *, width: int = 1280, height: int = 800) -> Iterator[object]:
+    """A Playwright page on ``url`` in headless chromium with a fresh, empty profile."""
+    from playwright.sync_api import sync_playwright
+
+    with tempfile.TemporaryDirectory(prefix="aersom-chromium-") as profile, sync_playwright() as p:
+        ctx = p.chromium.launch_persistent_context(
+            profile, executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True,
+            viewport={"width": width, "height": height},
+        )
+        try:
+            page = ctx.new_page()
+            page.goto(url)
+            yield page
+        finally:
+            ctx.close()
