@@ -1,0 +1,176 @@
+"""Learning-assisted adaptive soft-arm controller (Eq.ArmControl.2-8), one loop per chamber.
+
+    u_a = u_p + u_c                                   (Eq.ArmControl.2)
+    u_c = k_p e + k_i sum(e) + k_d (e_k - e_{k-1})     (Eq.ArmControl.3, discrete)
+    k_p = k_p0 + lambda_1 exp(lambda_2 - lambda_3 / |e|)   (Eq.ArmControl.4)
+
+e = l_d - l is the chamber-length error in **mm** (the unit of the paper's state edges), u in kPa
+(gauge, <= 0). l_d comes from the tip target through the inverse kinematics (Eq.IKArm), l is
+``Sensors.chamber_length_m`` (the sensed tip through the same kinematics). u_p is the exact
+inverse of the identified EUPI model (``control.hysteresis``) of each chamber.
+
+Units of k_i = 0.15 and k_d = 0.5 (Table_Parameter; the paper gives none). assumed: the discrete
+per-sample form of a 20 Hz ROS loop, i.e. k_i multiplies the running *sum* of errors (kPa per mm
+per sample) and k_d the per-sample error *difference* (kPa per mm). The derivative acts on the
+error low-passed by ``derivative_filter`` (the sensed length is noisy); anti-windup stops the
+sum when the command saturates in the error's direction. All three modes share these.
+
+Modes (the ablation of fig_Exp2_1): ``rl_adaptive`` EUPI feedforward + PID with k_p from the
+Sarsa-selected action; ``pid_eupi`` EUPI feedforward + PID with the fixed ``k_p_fixed``; ``pid``
+PID with ``k_p_fixed`` and no feedforward. Only the k_p adaptation differs.
+
+Actions (designed; the paper gives none), [k_p0, lambda_1, lambda_2, lambda_3] with lambda_3 in
+mm: each is a gain curve rising from k_p0 near zero error to k_p0 + lambda_1 e^lambda_2 at large
+error, with the knee at |e| ~ lambda_3. A1 is the most aggressive (far from the target, S1/S7
+may use only it), A4 the gentlest (only allowed inside +-2 mm); A2/A3 in between, so the learned
+choice in S2..S6 trades approach speed against overshoot and noise (values in ``DEFAULT_ACTIONS``).
+
+numpy only (+ arm kinematics, params, interfaces).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from aersom_twin.arm import inverse_kinematics
+from aersom_twin.control.arm._sarsa import N_ACTIONS, SarsaAgent, SarsaConfig, state_index
+from aersom_twin.control.hysteresis import EUPIModel, EUPIParams
+from aersom_twin.interfaces import Sensors
+from aersom_twin.params import ARM_CONTROL, SOFT_ARM, SoftArmParams
+
+MODES = ("rl_adaptive", "pid_eupi", "pid")
+
+# [k_p0 (kPa/mm), lambda_1 (kPa/mm), lambda_2 (-), lambda_3 (mm)]
+DEFAULT_ACTIONS: tuple[tuple[float, float, float, float], ...] = (
+    (1.2, 1.6, 0.1, 3.0),  # A1 aggressive: 1.2 -> 3.0 kPa/mm, knee at 3 mm
+    (1.0, 1.0, 0.1, 1.5),  # A2
+    (0.8, 0.6, 0.1, 0.8),  # A3
+    (0.5, 0.4, 0.1, 0.4),  # A4 gentle, for the +-0.5 mm band
+)
+
+
+def proportional_gain(error_mm: float, action: tuple[float, float, float, float]) -> float:
+    """Eq.ArmControl.4: k_p = k_p0 + lambda_1 exp(lambda_2 - lambda_3 / |e|) (k_p0 at e = 0)."""
+    kp0, l1, l2, l3 = action
+    ae = abs(float(error_mm))
+    if ae == 0.0:
+        return kp0
+    return kp0 + l1 * math.exp(l2 - l3 / ae)
+
+
+@dataclass(frozen=True, kw_only=True)
+class ArmControllerConfig:
+    mode: str = "rl_adaptive"
+    rate_hz: float = ARM_CONTROL.rate_hz
+    k_i: float = SOFT_ARM.k_i  # Table_Parameter
+    k_d: float = SOFT_ARM.k_d  # Table_Parameter
+    # assumed: the fixed gain of the two ablation baselines, the midpoint of the action curves'
+    # small-error gains (A2's k_p at 2 mm); stated in the experiment report.
+    k_p_fixed: float = 1.2
+    actions: tuple[tuple[float, float, float, float], ...] = DEFAULT_ACTIONS
+    sarsa: SarsaConfig = field(default_factory=SarsaConfig)
+    learning: bool = True
+    # assumed: first-order low-pass (per-sample weight) on the error fed to the derivative term
+    derivative_filter: float = 0.5
+    arm: SoftArmParams = SOFT_ARM
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise ValueError(f"mode must be one of {MODES}, got {self.mode!r}")
+        if len(self.actions) != N_ACTIONS or any(len(a) != 4 for a in self.actions):
+            raise ValueError("actions must be 4 vectors [k_p0, lambda_1, lambda_2, lambda_3]")
+        if any(v <= 0 for a in self.actions for v in a):
+            raise ValueError("Eq.ArmControl.4 parameters must be positive")
+        if not (self.rate_hz > 0 and self.k_i >= 0 and self.k_d >= 0 and self.k_p_fixed > 0):
+            raise ValueError("rate_hz, k_p_fixed must be > 0 and k_i, k_d >= 0")
+        if not 0.0 < self.derivative_filter <= 1.0:
+            raise ValueError("derivative_filter must be in (0, 1]")
+
+
+class ArmController:
+    """The 20 Hz soft-arm loop (``interfaces.ArmLoop``). ``hysteresis``: three identified EUPI
+    parameter sets (one per chamber) for the feedforward modes; ``agent`` a Sarsa value table
+    (shared by the three chambers; a fresh one if None); ``rng`` for the epsilon branch."""
+
+    def __init__(
+        self,
+        config: ArmControllerConfig = ArmControllerConfig(),
+        hysteresis: list[EUPIParams] | tuple[EUPIParams, ...] | None = None,
+        agent: SarsaAgent | None = None,
+        rng: np.random.Generator | None = None,
+    ) -> None:
+        self.config = config
+        self.rate_hz = config.rate_hz
+        if config.mode != "pid":
+            if hysteresis is None or len(hysteresis) != 3:
+                raise ValueError(f"mode {config.mode!r} needs three EUPI parameter sets (one per chamber)")
+            self._ff = [EUPIModel(p) for p in hysteresis]
+        else:
+            self._ff = None
+        self.agent = agent if agent is not None else SarsaAgent(config.sarsa)
+        if rng is None:
+            rng = np.random.default_rng(0)
+        self.rng = rng
+        self._p_lo = config.arm.pressure_min_kpa
+        self._p_hi = config.arm.pressure_max_kpa
+        self.reset()
+
+    def reset(self) -> None:
+        """Clear integrators, filters, feedforward memory and the Sarsa trace (keeps V)."""
+        self._sum = np.zeros(3)
+        self._ef = None
+        self._state = [None, None, None]
+        self._action = [None, None, None]
+        if self._ff is not None:
+            for m in self._ff:
+                m.reset(0.0)
+        self.last: dict = {}
+
+    def desired_lengths_m(self, p_S0S1_target_m: np.ndarray) -> np.ndarray:
+        p = np.asarray(p_S0S1_target_m, float)
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            raise ValueError(f"arm tip target must be a finite (3,) position in S0, got {p_S0S1_target_m!r}")
+        return inverse_kinematics(p, self.config.arm)
+
+    def update(self, sensors: Sensors, p_S0S1_target_m: np.ndarray) -> np.ndarray:
+        """One control period: chamber pressure commands (3,) kPa."""
+        l_d = self.desired_lengths_m(p_S0S1_target_m)
+        l = np.asarray(sensors.chamber_length_m, float)
+        if l.shape != (3,) or not np.all(np.isfinite(l)):
+            raise ValueError("sensors.chamber_length_m must be a finite (3,) array")
+        return self.step_lengths(l_d, l)
+
+    def step_lengths(self, l_d_m: np.ndarray, l_m: np.ndarray) -> np.ndarray:
+        """The control law on desired and measured chamber lengths (3,) m -> pressures (3,) kPa."""
+        cfg = self.config
+        e = (np.asarray(l_d_m, float) - np.asarray(l_m, float)) * 1000.0  # mm
+        if self._ef is None:
+            self._ef = e.copy()
+            de = np.zeros(3)
+        else:
+            ef = self._ef + cfg.derivative_filter * (e - self._ef)
+            de = ef - self._ef
+            self._ef = ef
+        kp = np.full(3, cfg.k_p_fixed)
+        if cfg.mode == "rl_adaptive":
+            for i in range(3):
+                s = state_index(e[i], cfg.sarsa.state_edges_mm)
+                a = self.agent.select(s, self.rng)
+                if cfg.learning and self._state[i] is not None:
+                    self.agent.update(self._state[i], self._action[i], s, a)
+                self._state[i], self._action[i] = s, a
+                kp[i] = proportional_gain(e[i], cfg.actions[a])
+        if self._ff is not None:
+            u_p = np.array([m.inverse_step(float(ld)) for m, ld in zip(self._ff, l_d_m)])
+        else:
+            u_p = np.zeros(3)
+        u_raw = u_p + kp * e + cfg.k_i * self._sum + cfg.k_d * de
+        u = np.clip(u_raw, self._p_lo, self._p_hi)
+        # anti-windup: integrate unless saturated with the error pushing further out
+        push_out = ((u_raw > self._p_hi) & (e > 0)) | ((u_raw < self._p_lo) & (e < 0))
+        self._sum = np.where(push_out, self._sum, self._sum + e)
+        self.last = {"error_mm": e, "k_p": kp, "u_p_kpa": u_p, "u_kpa": u, "actions": list(self._action)}
+        return u
