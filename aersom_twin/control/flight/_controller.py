@@ -1,0 +1,215 @@
+"""The robust flight controller (Section "Robust Dynamic Flight Control").
+
+Feedback linearization (Eq.FlightControl.3) with the PD virtual input (Eq.FlightControl.4) on the
+SO(3) pose/twist errors (Eq.FlightControl.5), the manipulator coupling wrench W_m
+(Eq.FlightControl.0, ``_coupling``), the momentum-based external wrench estimate
+(Eq.FlightControl.1-2, ``_estimator``) and the inverse allocation with rotor limits
+(``vehicle.Allocation``). Runs on ``Sensors`` (motion capture, encoder, ESC telemetry), never on
+ground truth. Each update leaves a frozen ``FlightDiagnostics`` in ``last`` and, when
+``log_capacity`` > 0, a row in the ring buffer ``log``.
+
+Gains: Table_Parameter gives K_p = M^-1 diag(20 I3, 0.3 I3) and K_v = M^-1 diag(12 I3, 0.2 I3), so
+M K_p e_p is a wrench with the gains diag(20, 0.3): we store those wrench-level diagonals
+(params.FLIGHT_CONTROL.kp_diag/kv_diag) and divide by M once.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from aersom_twin.control.flight._coupling import coupling_wrench_B, manipulator_kinematics
+from aersom_twin.control.flight._estimator import WrenchEstimator, WrenchEstimatorConfig
+from aersom_twin.control.flight._fast import cross
+from aersom_twin.control.flight._log import FlightDiagnostics, FlightLog
+from aersom_twin.geometry import attitude_error
+from aersom_twin.interfaces import FlightReference, Sensors
+from aersom_twin.params import (
+    FLIGHT_CONTROL,
+    GRAVITY_M_S2,
+    MANIPULATOR,
+    VEHICLE,
+    ManipulatorParams,
+    VehicleParams,
+)
+from aersom_twin.vehicle import Allocation
+
+
+@dataclass(frozen=True, kw_only=True)
+class FlightControllerConfig:
+    """``kp_diag``/``kv_diag`` (6,): M K_p and M K_v of Table_Parameter (N/m, N s/m, N m/rad,
+    N m s/rad); ``ke_diag`` (6,) K_e (1/s). ``use_estimator`` False: W_e_hat is still computed
+    (for plots) but not fed back. ``use_coupling_model`` False: W_m = 0 in the control law and in
+    the estimator (the estimator then absorbs the coupling). ``wrench_source`` of the estimator:
+    "telemetry" (A Omega^2 of the ESC speeds) or "command" (the allocated wrench).
+    ``eta_accel_filter_tau_s``: low pass on the differentiated encoder rate."""
+
+    rate_hz: float = FLIGHT_CONTROL.rate_hz
+    kp_diag: tuple[float, ...] = FLIGHT_CONTROL.kp_diag
+    kv_diag: tuple[float, ...] = FLIGHT_CONTROL.kv_diag
+    ke_diag: tuple[float, ...] = FLIGHT_CONTROL.ke_diag
+    vehicle: VehicleParams = field(default=VEHICLE)
+    manipulator: ManipulatorParams = field(default=MANIPULATOR)
+    use_estimator: bool = True
+    use_coupling_model: bool = True
+    wrench_source: str = "telemetry"
+    # assumed: 20 ms keeps the servo's 0.2 s acceleration ramp (params.MANIPULATOR) and removes
+    # the encoder's step-to-step quantisation noise.
+    eta_accel_filter_tau_s: float = 0.020
+    torque_priority: float = 1000.0
+    log_capacity: int = 0
+
+    def __post_init__(self) -> None:
+        if not (self.rate_hz > 0 and math.isfinite(self.rate_hz)):
+            raise ValueError(f"rate_hz must be positive, got {self.rate_hz!r}")
+        for name in ("kp_diag", "kv_diag", "ke_diag"):
+            g = getattr(self, name)
+            if len(g) != 6 or any(not (x > 0.0 and math.isfinite(x)) for x in g):
+                raise ValueError(f"{name} must be 6 positive finite gains, got {g!r}")
+        if self.wrench_source not in ("telemetry", "command"):
+            raise ValueError(f"wrench_source must be 'telemetry' or 'command', got {self.wrench_source!r}")
+        if self.eta_accel_filter_tau_s < 0 or self.log_capacity < 0:
+            raise ValueError("eta_accel_filter_tau_s and log_capacity must be >= 0")
+
+
+class FlightController:
+    """The 200 Hz flight loop (``interfaces.FlightLoop``): ``update(sensors, reference)`` returns
+    rotor speed commands (6,) rad/s within the rotor limits."""
+
+    def __init__(self, config: FlightControllerConfig | None = None) -> None:
+        self.config = config if config is not None else FlightControllerConfig()
+        c = self.config
+        self.rate_hz = float(c.rate_hz)
+        self._dt = 1.0 / self.rate_hz
+        self.allocation = Allocation(c.vehicle, torque_priority=c.torque_priority)
+        self._A = self.allocation.A
+        self._A_inv = self.allocation.A_inv
+        self._wsq_min = c.vehicle.rotor_speed_min_rad_s**2
+        self._wsq_max = c.vehicle.rotor_speed_sq_max
+        self._m = float(c.vehicle.total_mass_kg)
+        self._J = np.asarray(c.vehicle.inertia_B_kgm2, dtype=float)
+        self._kp = np.asarray(c.kp_diag, dtype=float)
+        self._kv = np.asarray(c.kv_diag, dtype=float)
+        self._w_min = c.vehicle.rotor_speed_min_rad_s
+        self._w_max = c.vehicle.rotor_speed_max_rad_s
+        self.estimator = WrenchEstimator(
+            WrenchEstimatorConfig(ke_diag=c.ke_diag, mass_kg=self._m, inertia_B_kgm2=c.vehicle.inertia_B_kgm2)
+        )
+        self.log: FlightLog | None = FlightLog(c.log_capacity) if c.log_capacity > 0 else None
+        self.reset()
+
+    def reset(self) -> None:
+        self.estimator.reset()
+        self._t_prev: float | None = None
+        self._eta_rate_prev: float | None = None
+        self._eta_accel = 0.0
+        self._W_m_prev = np.zeros(6)
+        self._W_alloc_prev = np.zeros(6)
+        self.last: FlightDiagnostics | None = None
+        if self.log is not None:
+            self.log.clear()
+
+    def gravity_wrench_B(self, R_IB: np.ndarray, eta_rad: float) -> np.ndarray:
+        """Wrench (6,) in B that holds the robot still at attitude R_IB with the rotary angle eta:
+        G of Eq.FlightDyn.2 minus the static part of W_m (the manipulator's weight torque)."""
+        g_B = np.asarray(R_IB, dtype=float)[2, :] * GRAVITY_M_S2
+        W = np.concatenate([self._m * g_B, np.zeros(3)])
+        if self.config.use_coupling_model:
+            kin = manipulator_kinematics(eta_rad, 0.0, 0.0, self.config.manipulator)
+            W = W - coupling_wrench_B(kin, np.zeros(3), np.zeros(3), np.zeros(3), g_B, self.config.manipulator)
+        return W
+
+    def update(self, sensors: Sensors, reference: FlightReference) -> np.ndarray:
+        c = self.config
+        pose = sensors.mocap
+        p = np.asarray(pose.p_IB, dtype=float)
+        R = np.asarray(pose.R_IB, dtype=float)
+        v = np.asarray(pose.v_IB, dtype=float)
+        w = np.asarray(pose.omega_B, dtype=float)
+        if not math.isfinite(float(p.sum() + R.sum() + v.sum() + w.sum())):  # one check: NaN/inf propagate
+            raise ValueError(f"non-finite motion-capture pose at t={sensors.t_s}")
+        t = float(sensors.t_s)
+        dt = self._dt if self._t_prev is None or not t > self._t_prev else t - self._t_prev
+        self._t_prev = t
+
+        # rotary joint: encoder angle and rate, acceleration by a filtered difference
+        eta, eta_rate = float(sensors.eta_rad), float(sensors.eta_rate_rad_s)
+        if self._eta_rate_prev is not None:
+            raw = (eta_rate - self._eta_rate_prev) / dt
+            a = dt / (c.eta_accel_filter_tau_s + dt)
+            self._eta_accel += a * (raw - self._eta_accel)
+        self._eta_rate_prev = eta_rate
+
+        # errors of Eq.FlightControl.5, in B
+        Rt = R.T
+        R_d = np.asarray(reference.R_IB_d, dtype=float)
+        RtRd = Rt @ R_d
+        e_pos = Rt @ (p - reference.p_IB_d)
+        e_att = attitude_error(R, R_d)
+        e_vel = Rt @ (v - reference.v_IB_d)
+        w_d = RtRd @ reference.omega_B_d
+        e_w = w - w_d
+        e_p = np.concatenate([e_pos, e_att])
+        e_v = np.concatenate([e_vel, e_w])
+
+        # virtual input of Eq.FlightControl.4: absolute acceleration of B (in B) and body angular acc.
+        kp, kv = self._kp, self._kv
+        a_star = Rt @ reference.a_IB_d - (kp[:3] * e_pos + kv[:3] * e_vel) / self._m
+        dw_d = RtRd @ reference.domega_B_d - cross(w, w_d)
+        dw_star = dw_d - (kp[3:] * e_att + kv[3:] * e_w) / self._J
+        g_B = Rt[:, 2] * GRAVITY_M_S2
+
+        # external wrench estimate with the wrench that acted over the last period
+        if c.wrench_source == "telemetry":
+            W_c_meas = self._A @ np.square(np.asarray(sensors.rotor_speed_rad_s, dtype=float))
+        else:
+            W_c_meas = self._W_alloc_prev
+        W_e_hat = self.estimator.update(dt, v, R, w, W_c_meas, self._W_m_prev)
+
+        # coupling wrench of Eq.FlightControl.0 at the commanded accelerations
+        if c.use_coupling_model:
+            kin = manipulator_kinematics(eta, eta_rate, self._eta_accel, c.manipulator)
+            W_m = coupling_wrench_B(kin, w, dw_star, a_star, g_B, c.manipulator)
+        else:
+            W_m = np.zeros(6)
+
+        # feedback linearization, Eq.FlightControl.3 (C t_b + m v_b' = m a_B for the linear part)
+        W_cmd = np.empty(6)
+        W_cmd[:3] = self._m * (a_star + g_B) - W_m[:3]
+        W_cmd[3:] = self._J * dw_star + cross(w, self._J * w) - W_m[3:]
+        if c.use_estimator:
+            W_cmd -= W_e_hat
+        if not math.isfinite(float(W_cmd.sum())):
+            raise ValueError(f"non-finite commanded wrench at t={t}: {W_cmd!r}")
+        # inverse allocation: exact A^-1 W inside the rotor box, else the bounded solve of Allocation
+        x = self._A_inv @ W_cmd
+        if x.min() >= self._wsq_min and x.max() <= self._wsq_max:
+            omega_sq, W_alloc, saturated = x, W_cmd, False
+        else:
+            res = self.allocation.solve(W_cmd)
+            omega_sq, W_alloc, saturated = res.omega_sq, res.wrench_B, True
+        omega_cmd = np.clip(np.sqrt(omega_sq), self._w_min, self._w_max)
+        self._W_m_prev = W_m
+        self._W_alloc_prev = W_alloc
+
+        self.last = FlightDiagnostics(
+            t_s=t,
+            e_p_B=e_p,
+            e_v_B=e_v,
+            wrench_cmd_B=W_cmd,
+            wrench_alloc_B=W_alloc,
+            wrench_m_B=W_m,
+            wrench_e_hat_B=W_e_hat,
+            force_e_hat_I=self.estimator.force_I,
+            rotor_speed_cmd_rad_s=omega_cmd,
+            eta_accel_rad_s2=self._eta_accel,
+            saturated=saturated,
+        )
+        if self.log is not None:
+            self.log.append(self.last)
+        return omega_cmd
+
+
+__all__ = ["FlightController", "FlightControllerConfig"]
