@@ -218,6 +218,81 @@ class SimParams:
     physics_rate_hz: float = 1000.0  # DESIGN.md: 1 kHz physics
 
 
+@dataclass(frozen=True, kw_only=True)
+class LayerStiffness:
+    """Passive stiffness of the simulated soft-arm chain for one stiffening-layer configuration
+    (sim/jamming.py). Per bending hinge (11 segments x 2 hinges) and per axial slide. The hinge
+    stiffness depends on the bend state of the rest shape (straight -> 90 deg, blended by
+    (theta/90deg)^2) and on direction (in/out of the bending plane), and hardens with deflection
+    from the rest shape: k_secant = k (1 + (dq / hardening_rad)^2)."""
+
+    bend_straight_Nm_rad: float
+    bend_in_plane_90_Nm_rad: float
+    bend_out_plane_90_Nm_rad: float
+    hardening_rad: float
+    axial_N_m: float
+    bend_damping_Nms_rad: float
+    axial_damping_Ns_m: float
+
+
+@dataclass(frozen=True, kw_only=True)
+class SimArmParams:
+    """Soft-arm chain, rotary-joint and tool numbers of the MuJoCo twin (sim/)."""
+
+    # initial estimates from a uniform chain (F = k d / sum(d_i^2)); replaced by the calibration
+    # in sim/calibrate.py (fig_stiffnessTest, fig_softPerformance)
+    none: LayerStiffness = LayerStiffness(
+        bend_straight_Nm_rad=2.5, bend_in_plane_90_Nm_rad=2.4, bend_out_plane_90_Nm_rad=2.6, hardening_rad=math.inf,
+        axial_N_m=100000.0, bend_damping_Nms_rad=0.02, axial_damping_Ns_m=5.0)
+    unjammed: LayerStiffness = LayerStiffness(
+        bend_straight_Nm_rad=8.0, bend_in_plane_90_Nm_rad=7.8, bend_out_plane_90_Nm_rad=18.0, hardening_rad=math.inf,
+        axial_N_m=100000.0, bend_damping_Nms_rad=0.06, axial_damping_Ns_m=8.0)
+    jammed: LayerStiffness = LayerStiffness(
+        bend_straight_Nm_rad=25.0, bend_in_plane_90_Nm_rad=15.0, bend_out_plane_90_Nm_rad=35.0, hardening_rad=math.inf,
+        axial_N_m=150000.0, bend_damping_Nms_rad=0.2, axial_damping_Ns_m=20.0)
+    # assumed: numerical armature so the stiff jammed hinges of 14 g segments stay stable at 1 kHz
+    # (omega = sqrt(k / I) well under 2/dt); it adds < 1 % to quasi-static behaviour.
+    bend_armature_kgm2: float = 1.5e-4
+    axial_armature_kg: float = 0.1
+    # assumed: chain-mail and holders stop a 15 mm segment at 20 deg bend / 3 mm contraction
+    bend_limit_rad: float = math.radians(20.0)
+    axial_limit_m: float = 0.003
+    # assumed: effective pull of one chamber at -60 kPa (bellows area x pressure, minus wall
+    # stiffness), sized so one chamber at full vacuum reaches the kinematic 145 mm in the unjammed arm
+    chamber_force_max_n: float = 60.0
+    # assumed: gear backlash/bearing losses of the rotary mechanism, joint side
+    rotary_damping_Nms_rad: float = 0.5
+    rotary_armature_kgm2: float = 0.05  # assumed: XH540 rotor inertia reflected through 1:5
+    rotary_friction_Nm: float = 0.2
+    gripper_kp_N_m: float = 2000.0  # assumed: XC330 position loop stiffness at the finger
+    gripper_force_max_n: float = 15.0  # assumed: XC330-T288 0.92 N m on a ~25 mm finger lever / 2.5 safety
+    spindle_kv_Nms_rad: float = 0.1  # assumed: velocity loop of the spindle servo
+
+
+@dataclass(frozen=True, kw_only=True)
+class PneumaticsParams:
+    """Pneumatics plant of the twin (sim/pneumatics.py). Its own hysteresis parameters: the arm
+    controller must identify them, never import them."""
+
+    pump_vacuum_kpa: float = -60.0  # G2BK1268S class 12 V pump (SoftArmParams.pressure_min_kpa)
+    # assumed: ~20 ml chamber + tubing evacuated through a 1 mm valve orifice: 63 % in 0.25 s
+    evacuate_time_constant_s: float = 0.25
+    vent_time_constant_s: float = 0.20  # assumed: venting to atmosphere is a little faster
+    # assumed: the valve driver's proportional correction on the sensed pressure (duty per kPa)
+    driver_gain_per_kpa: float = 0.05
+    # bellows hysteresis (Prandtl-Ishlinskii): effective pressure = a1 p + a2 p^2/60 + sum w_i play_{r_i}(p)
+    # assumed: loops of ~10 % of the range, wider on release than on suction (asymmetric)
+    hyst_linear: float = 0.72
+    hyst_quadratic: float = 0.10
+    hyst_play_radii_kpa: tuple[float, ...] = (2.0, 5.0, 9.0, 14.0)
+    hyst_play_weights: tuple[float, ...] = (0.08, 0.08, 0.06, 0.04)
+    # stiffening-layer circuit (u_s, Eq.StiffeningLayer.1)
+    layer_evacuate_time_constant_s: float = 0.15  # assumed: small layer volume
+    layer_vent_time_constant_s: float = 0.10
+    jam_on_kpa: float = -35.0  # assumed: layers lock once the sleeve is below -35 kPa
+    jam_off_kpa: float = -15.0  # and release above -15 kPa
+
+
 VEHICLE = VehicleParams()
 MANIPULATOR = ManipulatorParams()
 SOFT_ARM = SoftArmParams()
@@ -228,6 +303,8 @@ END_EFFECTOR = EndEffectorParams()
 TASK = TaskParams()
 BATTERY = BatteryParams()
 SIM = SimParams()
+SIM_ARM = SimArmParams()
+PNEUMATICS = PneumaticsParams()
 
 # Paper figures the twin is compared against (kept here so experiments and tests share them).
 PAPER_WORKSPACE_MM = {"length_mm": 138.0, "width_mm": 158.0, "height_mm": 42.0}  # fig_forwardKin(c)
@@ -254,6 +331,11 @@ __all__ = [
     "TASK",
     "BATTERY",
     "SIM",
+    "LayerStiffness",
+    "SimArmParams",
+    "PneumaticsParams",
+    "SIM_ARM",
+    "PNEUMATICS",
     "PAPER_WORKSPACE_MM",
 ]
 

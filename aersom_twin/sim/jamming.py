@@ -1,0 +1,149 @@
+"""Stiffening layer of the soft arm: three configurations (no layer, unjammed, jammed) switched at
+run time by writing the compiled model's ``jnt_stiffness``, ``dof_damping`` and ``qpos_spring``
+(no rebuild). Jamming holds the current shape (qpos_spring <- qpos); unjamming returns the rest
+shape to the straight arm (or to a fixture's shape, for the bench tests).
+
+The hinge stiffness depends on the bend state of the rest shape (blend (theta/90deg)^2 between the
+straight and the 90 deg values), on direction (in / out of the bending plane) and hardens with
+the deflection from the rest shape (secant k (1 + (dq/q_c)^2), refreshed every physics step).
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from aersom_twin.params import SIM_ARM, LayerStiffness, SimArmParams
+
+LAYER_CONFIGS = ("none", "unjammed", "jammed")
+
+
+class StiffeningLayer:
+    """Owns the passive parameters of the arm chain's joints in a compiled model."""
+
+    def __init__(self, model: mujoco.MjModel, params: SimArmParams = SIM_ARM, has_layer: bool = True) -> None:
+        self.model = model
+        self.params = params
+        self.has_layer = has_layer
+        names = [model.joint(j).name for j in range(model.njnt)]
+        self.n_seg = sum(1 for n in names if n.endswith("_bend_x"))
+        jx = [model.joint(f"arm_seg{k}_bend_x").id for k in range(self.n_seg)]
+        jy = [model.joint(f"arm_seg{k}_bend_y").id for k in range(self.n_seg)]
+        ja = [model.joint(f"arm_seg{k}_axial").id for k in range(self.n_seg)]
+        self.jnt_x, self.jnt_y, self.jnt_a = (np.array(v, int) for v in (jx, jy, ja))
+        self.qadr_x = model.jnt_qposadr[self.jnt_x]
+        self.qadr_y = model.jnt_qposadr[self.jnt_y]
+        self.qadr_a = model.jnt_qposadr[self.jnt_a]
+        self.dadr_x = model.jnt_dofadr[self.jnt_x]
+        self.dadr_y = model.jnt_dofadr[self.jnt_y]
+        self.dadr_a = model.jnt_dofadr[self.jnt_a]
+        self.rest_x = np.zeros(self.n_seg)
+        self.rest_y = np.zeros(self.n_seg)
+        self.rest_a = np.zeros(self.n_seg)
+        self.jammed = False
+        self._apply_rest()
+        self._apply_gains()
+
+    @property
+    def config(self) -> str:
+        if not self.has_layer:
+            return "none"
+        return "jammed" if self.jammed else "unjammed"
+
+    @property
+    def stiffness(self) -> LayerStiffness:
+        return getattr(self.params, self.config)
+
+    def rest_bend(self) -> tuple[float, float]:
+        """(theta, phi) of the rest shape: total bend angle and its direction in S0."""
+        ax, ay = float(self.rest_x.sum()), float(self.rest_y.sum())
+        # rotation about +y bends toward +x_S0; about +x bends toward -y_S0
+        return math.hypot(ax, ay), math.atan2(-ax, ay)
+
+    def _directional(self) -> tuple[float, float]:
+        """Base stiffness of the x and y hinges for the current rest shape."""
+        s = self.stiffness
+        theta, phi = self.rest_bend()
+        w = min(theta / (math.pi / 2), 1.5) ** 2
+        k_in = s.bend_straight_Nm_rad + (s.bend_in_plane_90_Nm_rad - s.bend_straight_Nm_rad) * w
+        k_out = s.bend_straight_Nm_rad + (s.bend_out_plane_90_Nm_rad - s.bend_straight_Nm_rad) * w
+        c2, s2 = math.cos(phi) ** 2, math.sin(phi) ** 2
+        return max(k_in * s2 + k_out * c2, 1e-3), max(k_in * c2 + k_out * s2, 1e-3)  # bend about y is in-plane for phi = 0
+
+    def _apply_rest(self) -> None:
+        m = self.model
+        m.qpos_spring[self.qadr_x] = self.rest_x
+        m.qpos_spring[self.qadr_y] = self.rest_y
+        m.qpos_spring[self.qadr_a] = self.rest_a
+
+    def _apply_gains(self) -> None:
+        s = self.stiffness
+        m = self.model
+        self._kx, self._ky = self._directional()
+        m.jnt_stiffness[self.jnt_x] = self._kx
+        m.jnt_stiffness[self.jnt_y] = self._ky
+        m.jnt_stiffness[self.jnt_a] = s.axial_N_m
+        m.dof_damping[self.dadr_x] = s.bend_damping_Nms_rad
+        m.dof_damping[self.dadr_y] = s.bend_damping_Nms_rad
+        m.dof_damping[self.dadr_a] = s.axial_damping_Ns_m
+
+    def update(self, qpos: np.ndarray) -> None:
+        """Secant hardening from the current deflection (call every physics step)."""
+        qc = self.stiffness.hardening_rad
+        if not math.isfinite(qc):
+            return
+        m = self.model
+        dx = (qpos[self.qadr_x] - self.rest_x) / qc
+        dy = (qpos[self.qadr_y] - self.rest_y) / qc
+        m.jnt_stiffness[self.jnt_x] = self._kx * (1.0 + dx * dx)
+        m.jnt_stiffness[self.jnt_y] = self._ky * (1.0 + dy * dy)
+
+    def set_jammed(self, jammed: bool, qpos: np.ndarray) -> None:
+        """Jam: hold the current shape. Unjam: rest shape back to straight."""
+        if not self.has_layer or bool(jammed) == self.jammed:
+            return
+        self.jammed = bool(jammed)
+        if self.jammed:
+            self.rest_x = qpos[self.qadr_x].copy()
+            self.rest_y = qpos[self.qadr_y].copy()
+            self.rest_a = qpos[self.qadr_a].copy()
+        else:
+            self.rest_x[:] = 0.0
+            self.rest_y[:] = 0.0
+            self.rest_a[:] = 0.0
+        self._apply_rest()
+        self._apply_gains()
+        self.update(qpos)
+
+    def set_has_layer(self, has_layer: bool, qpos: np.ndarray) -> None:
+        """Switch between the arm without a stiffening layer and with one (unjammed)."""
+        self.has_layer = bool(has_layer)
+        self.jammed = False
+        self.rest_x[:] = 0.0
+        self.rest_y[:] = 0.0
+        self.rest_a[:] = 0.0
+        self._apply_rest()
+        self._apply_gains()
+        self.update(qpos)
+
+    def set_rest_shape(self, bend_x: np.ndarray, bend_y: np.ndarray, axial: np.ndarray | None = None) -> None:
+        """Impose a rest shape (a test fixture or guide holding the arm bent), per segment (n,)."""
+        self.rest_x = np.asarray(bend_x, float).copy()
+        self.rest_y = np.asarray(bend_y, float).copy()
+        self.rest_a = np.zeros(self.n_seg) if axial is None else np.asarray(axial, float).copy()
+        self._apply_rest()
+        self._apply_gains()
+
+    def reset(self, has_layer: bool, jammed: bool) -> None:
+        self.has_layer = bool(has_layer)
+        self.jammed = bool(jammed) and self.has_layer
+        self.rest_x[:] = 0.0
+        self.rest_y[:] = 0.0
+        self.rest_a[:] = 0.0
+        self._apply_rest()
+        self._apply_gains()
+
+
+__all__ = ["LAYER_CONFIGS", "StiffeningLayer"]

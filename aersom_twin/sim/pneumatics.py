@@ -1,0 +1,125 @@
+"""Pneumatics plant of the twin: vacuum pumps, ON/OFF solenoid valves driven by PWM, chamber and
+stiffening-layer pressure dynamics with physical limits, ZSE30A pressure sensors with noise, and
+the bellows' asymmetric pressure-to-pull hysteresis (a Prandtl-Ishlinskii element with its own
+parameters, ``params.PNEUMATICS``; the arm controller identifies its own model, never these).
+
+Pure numpy (no mujoco); the Twin steps it at the physics rate. Pressures are gauge kPa (<= 0).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from aersom_twin.params import PNEUMATICS, SOFT_ARM, PneumaticsParams, SoftArmParams
+
+
+class PlayOperators:
+    """A bank of backlash (play) operators of radii ``r`` (n,), vector input per channel."""
+
+    def __init__(self, radii: np.ndarray, channels: int) -> None:
+        self.r = np.asarray(radii, float)
+        self.state = np.zeros((channels, len(self.r)))
+
+    def reset(self, x0: np.ndarray) -> None:
+        self.state[:] = np.asarray(x0, float)[:, None]
+
+    def update(self, x: np.ndarray) -> np.ndarray:
+        """Input (channels,) -> outputs (channels, n)."""
+        x = np.asarray(x, float)[:, None]
+        self.state = np.clip(self.state, x - self.r, x + self.r)
+        return self.state
+
+
+class BellowsHysteresis:
+    """Effective pull pressure of each bellows from its chamber pressure (kPa -> kPa):
+    y = a1 p + a2 p^2 / |p_pump| + sum_i w_i play_{r_i}(p). The quadratic term makes the loop
+    asymmetric (suction and release branches differ in shape, not only in offset)."""
+
+    def __init__(self, params: PneumaticsParams = PNEUMATICS, channels: int = 3) -> None:
+        self.p = params
+        self.play = PlayOperators(np.asarray(params.hyst_play_radii_kpa), channels)
+        self.w = np.asarray(params.hyst_play_weights, float)
+        self.scale = abs(params.pump_vacuum_kpa)
+
+    def reset(self, p_kpa: np.ndarray) -> None:
+        self.play.reset(p_kpa)
+
+    def update(self, p_kpa: np.ndarray) -> np.ndarray:
+        p = np.asarray(p_kpa, float)
+        y = self.p.hyst_linear * p - self.p.hyst_quadratic * p * p / self.scale + self.play.update(p) @ self.w
+        return np.minimum(y, 0.0)
+
+
+class PneumaticsPlant:
+    """Three chamber circuits and the stiffening-layer circuit (u_s).
+
+    Each chamber has one 3/2 ON/OFF valve: ON connects it to the pump (first-order approach to the
+    pump vacuum), OFF vents it to atmosphere. A valve driver turns the commanded pressure into a
+    PWM duty at ``valve_pwm_hz`` (feed-forward duty plus proportional correction on the sensed
+    pressure); within a PWM period the valve is ON for the first duty fraction. The layer valve is
+    plain ON/OFF from the jam command.
+    """
+
+    def __init__(self, params: PneumaticsParams = PNEUMATICS, arm: SoftArmParams = SOFT_ARM) -> None:
+        self.params = params
+        self.arm = arm
+        self.hysteresis = BellowsHysteresis(params)
+        self.reset()
+
+    def reset(self) -> None:
+        self.p_chamber_kpa = np.zeros(3)
+        self.p_layer_kpa = 0.0
+        self.valve_on = np.zeros(3, bool)
+        self.layer_valve_on = False
+        self.duty = np.zeros(3)
+        self._pwm_phase_s = 0.0
+        self.hysteresis.reset(self.p_chamber_kpa)
+        self.effective_kpa = np.zeros(3)
+
+    def _duty(self, p_cmd_kpa: np.ndarray, p_meas_kpa: np.ndarray) -> np.ndarray:
+        pp = self.params
+        p_cmd = np.clip(p_cmd_kpa, self.arm.pressure_min_kpa, self.arm.pressure_max_kpa)
+        # steady state of the ON/OFF cycle: p = d tv pump / (d tv + (1-d) te) -> invert for d
+        te, tv = pp.evacuate_time_constant_s, pp.vent_time_constant_s
+        frac = np.clip(p_cmd / pp.pump_vacuum_kpa, 0.0, 1.0)
+        d_ff = frac * te / (tv * (1.0 - frac) + frac * te + 1e-12)
+        d = d_ff + pp.driver_gain_per_kpa * (p_meas_kpa - p_cmd)
+        d = np.where(p_cmd >= -1e-9, 0.0, d)  # zero command: vent fully
+        d = np.where(p_cmd <= pp.pump_vacuum_kpa + 1e-9, 1.0, d)
+        return np.clip(d, 0.0, 1.0)
+
+    def step(self, dt_s: float, p_cmd_kpa: np.ndarray, p_meas_kpa: np.ndarray, jam: bool) -> np.ndarray:
+        """Advance by dt_s. ``p_meas_kpa`` (3,) the driver's sensed pressures. Returns the
+        effective pull pressures (3,) (hysteresis output) that the bellows apply."""
+        pp = self.params
+        period = 1.0 / self.arm.valve_pwm_hz
+        if self._pwm_phase_s <= 1e-12:
+            self.duty = self._duty(np.asarray(p_cmd_kpa, float), np.asarray(p_meas_kpa, float))
+        self.valve_on = self._pwm_phase_s < self.duty * period - 1e-12
+        self._pwm_phase_s += dt_s
+        if self._pwm_phase_s >= period - 1e-12:
+            self._pwm_phase_s = 0.0
+        target = np.where(self.valve_on, pp.pump_vacuum_kpa, 0.0)
+        tau = np.where(self.valve_on, pp.evacuate_time_constant_s, pp.vent_time_constant_s)
+        self.p_chamber_kpa = target + (self.p_chamber_kpa - target) * np.exp(-dt_s / tau)
+        self.p_chamber_kpa = np.clip(self.p_chamber_kpa, self.arm.pressure_min_kpa, self.arm.pressure_max_kpa)
+        self.layer_valve_on = bool(jam)
+        lt = pp.pump_vacuum_kpa if jam else 0.0
+        ltau = pp.layer_evacuate_time_constant_s if jam else pp.layer_vent_time_constant_s
+        self.p_layer_kpa = lt + (self.p_layer_kpa - lt) * float(np.exp(-dt_s / ltau))
+        self.effective_kpa = self.hysteresis.update(self.p_chamber_kpa)
+        return self.effective_kpa
+
+    def set_layer_pressure(self, p_kpa: float) -> None:
+        """Force the layer pressure (reset to a jammed or vented start)."""
+        self.p_layer_kpa = float(np.clip(p_kpa, self.params.pump_vacuum_kpa, 0.0))
+
+
+def sense_pressure(p_kpa: np.ndarray, rng: np.random.Generator, arm: SoftArmParams = SOFT_ARM) -> np.ndarray:
+    """ZSE30A reading: noise, clipped to the sensor range, 0.1 kPa display resolution."""
+    lo, hi = arm.pressure_sensor_range_kpa
+    noisy = np.asarray(p_kpa, float) + rng.normal(0.0, arm.pressure_sensor_noise_kpa, np.shape(p_kpa))
+    return np.round(np.clip(noisy, lo, hi), 1)
+
+
+__all__ = ["BellowsHysteresis", "PlayOperators", "PneumaticsPlant", "sense_pressure"]

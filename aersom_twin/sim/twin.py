@@ -1,0 +1,519 @@
+"""``Twin``: owns the MuJoCo model and data, steps physics (1 kHz default), runs the plant models
+(motors, servo, pneumatics, stiffening layer), applies disturbances, produces sensor data and
+ground-truth snapshots, and schedules the flight (200 Hz) and arm (20 Hz) loops on sensor data.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field, replace
+
+import mujoco
+import numpy as np
+
+from aersom_twin.arm import arc_from_tip, inverse_kinematics
+from aersom_twin.geometry import matrix_from_quat, rot_x, rot_y, rot_z
+from aersom_twin.interfaces import (
+    ArmLoop,
+    Command,
+    ExternalForce,
+    FlightLoop,
+    FlightReference,
+    Sensors,
+    TwinState,
+    VehiclePose,
+)
+from aersom_twin.params import (
+    ARM_CONTROL,
+    FLIGHT_CONTROL,
+    GRAVITY_M_S2,
+    MOCAP,
+    PNEUMATICS,
+    SIM_ARM,
+    MotionCaptureParams,
+    PneumaticsParams,
+)
+from aersom_twin.sim.jamming import StiffeningLayer
+from aersom_twin.sim.model import ModelConfig, build_model
+from aersom_twin.sim.pneumatics import PneumaticsPlant, sense_pressure
+from aersom_twin.sim.servo import ServoModel
+from aersom_twin.vehicle import Allocation, motor_step
+
+ENCODER_TICKS_PER_REV = 4096  # Dynamixel XH540 absolute encoder
+
+
+class SimulationError(RuntimeError):
+    """MuJoCo reported an instability (NaN/Inf or a solver warning)."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class TwinConfig:
+    """``model``: what to build; ``stiffening_layer``: the arm has the jamming sleeve (paper's
+    robot) or not; ``on_stand``: vehicle welded to a test stand at reset; ``p_IB0_m`` / ``yaw0_rad``
+    / ``eta0_rad``: reset pose; ``mocap``: sensor model; ``sensor_noise``: off gives exact
+    (but still delayed) sensors; ``flight_rate_hz`` / ``arm_rate_hz``: controller schedule."""
+
+    model: ModelConfig = field(default_factory=ModelConfig)
+    stiffening_layer: bool = True
+    on_stand: bool = False
+    p_IB0_m: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    yaw0_rad: float = 0.0
+    eta0_rad: float = 0.0
+    mocap: MotionCaptureParams = MOCAP
+    pneumatics: PneumaticsParams = PNEUMATICS
+    sensor_noise: bool = True
+    flight_rate_hz: float = FLIGHT_CONTROL.rate_hz
+    arm_rate_hz: float = ARM_CONTROL.rate_hz
+    tip_noise_m: float = 0.0003  # assumed: OptiTrack marker on the arm tip, same noise as the vehicle
+
+    def __post_init__(self) -> None:
+        if self.flight_rate_hz <= 0 or self.arm_rate_hz <= 0:
+            raise ValueError("controller rates must be positive")
+        if len(self.p_IB0_m) != 3:
+            raise ValueError("p_IB0_m must have 3 entries")
+
+
+class Twin:
+    """The digital twin. Typical use::
+
+        twin = Twin(TwinConfig(), flight=controller, arm=arm_controller)
+        twin.reset(seed=0)
+        twin.set_flight_reference(FlightReference(p_IB_d=np.array([0, 0, 1.0])))
+        state = twin.step(5.0)
+    """
+
+    def __init__(self, config: TwinConfig = TwinConfig(), *, flight: FlightLoop | None = None, arm: ArmLoop | None = None) -> None:
+        self.config = config
+        self.model = build_model(config.model)
+        self.data = mujoco.MjData(self.model)
+        self.dt = float(self.model.opt.timestep)
+        self.flight = flight
+        self.arm = arm
+        m = self.model
+        self.soft = config.model.arm_type == "soft"
+        self.layer = StiffeningLayer(m, SIM_ARM, config.stiffening_layer) if self.soft else None
+        self.pneu = PneumaticsPlant(config.pneumatics, config.model.soft_arm)
+        self.servo = ServoModel(config.model.manipulator)
+        self.alloc = Allocation(config.model.vehicle)
+        vp = config.model.vehicle
+        self._cF = vp.thrust_coeff_N_s2
+        self._vp = vp
+        self._id_vehicle = m.body("vehicle").id
+        self._jnt_free = m.joint("vehicle_free").id
+        self._qadr_free = m.jnt_qposadr[self._jnt_free]
+        self._dadr_free = m.jnt_dofadr[self._jnt_free]
+        self._jnt_rot = m.joint("rotary_hinge").id
+        self._qadr_rot = m.jnt_qposadr[self._jnt_rot]
+        self._dadr_rot = m.jnt_dofadr[self._jnt_rot]
+        self._act_rotor = np.array([m.actuator(f"rotor{j + 1}_thrust").id for j in range(6)])
+        self._act_servo = m.actuator("rotary_servo").id
+        self._act_chamber = np.array([m.actuator(f"chamber{i + 1}_force").id for i in range(3)]) if self.soft else None
+        self._ten_chamber = np.array([m.tendon(f"chamber{i + 1}").id for i in range(3)]) if self.soft else None
+        ee = config.model.end_effector
+        self._act_grip = m.actuator("gripper_servo").id if ee == "gripper" else None
+        self._act_spindle = m.actuator("bolt_spindle_drive").id if ee == "bolt" else None
+        self._jnt_spindle = m.joint("bolt_spindle").id if ee == "bolt" else None
+        self._jnt_grip = m.joint("gripper_finger_left").id if ee == "gripper" else None
+        self._site_tip = m.site("arm_tip").id
+        self._site_ee = m.site("ee").id
+        self._id_base = m.body("arm_base").id
+        self._eq_stand = m.equality("test_stand").id
+        ee_root = m.body("ee_mount").id
+        self._ee_bodies = {b for b in range(m.nbody) if self._is_descendant(b, ee_root)}
+        self.reset(0)
+
+    # ------------------------------------------------------------------ setup
+    def _is_descendant(self, b: int, root: int) -> bool:
+        while b > 0:
+            if b == root:
+                return True
+            b = int(self.model.body_parentid[b])
+        return False
+
+    def reset(
+        self,
+        seed: int = 0,
+        *,
+        p_IB_m: np.ndarray | None = None,
+        yaw_rad: float | None = None,
+        eta_rad: float | None = None,
+        on_stand: bool | None = None,
+        rotor_speed_rad_s: np.ndarray | None = None,
+        jammed: bool = True,
+    ) -> TwinState:
+        """Start over from the configured (or given) pose; all randomness from ``seed``."""
+        cfg = self.config
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        p = np.asarray(cfg.p_IB0_m if p_IB_m is None else p_IB_m, float)
+        yaw = cfg.yaw0_rad if yaw_rad is None else float(yaw_rad)
+        eta = cfg.eta0_rad if eta_rad is None else float(eta_rad)
+        q = self._qadr_free
+        d.qpos[q:q + 3] = p
+        d.qpos[q + 3:q + 7] = [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
+        d.qpos[self._qadr_rot] = eta
+        streams = np.random.SeedSequence(int(seed)).spawn(4)
+        self._rng_mocap, self._rng_pressure, self._rng_tip, self.rng = (np.random.default_rng(x) for x in streams)
+        self.command = Command(jam=jammed)
+        self.flight_reference = FlightReference(p_IB_d=p.copy(), R_IB_d=rot_z(yaw))
+        self.arm_target_S0_m = np.array([0.0, 0.0, cfg.model.soft_arm.length_m])
+        self.omega = np.zeros(6) if rotor_speed_rad_s is None else np.asarray(rotor_speed_rad_s, float).copy()
+        self._rotor_cmd_from_loop: np.ndarray | None = None
+        self._chamber_cmd_from_loop: np.ndarray | None = None
+        self.servo.reset(eta)
+        self.pneu.reset()
+        if self.layer is not None:
+            self.layer.reset(cfg.stiffening_layer, jammed)
+        if jammed:
+            self.pneu.set_layer_pressure(cfg.pneumatics.pump_vacuum_kpa)
+        self._disturbances: list[ExternalForce] = []
+        self._ext_wrench_B = np.zeros(6)
+        self._next_flight = 0.0
+        self._next_arm = 0.0
+        self._next_mocap = 0.0
+        self._next_pressure = 0.0
+        self._mocap_queue: deque = deque()
+        self._mocap_avail: list = []
+        self._pressure_meas = np.zeros(3)
+        self._tip_meas = np.array([0.0, 0.0, cfg.model.soft_arm.length_m])
+        self._warn0 = 0
+        self.set_on_stand(cfg.on_stand if on_stand is None else bool(on_stand))
+        self._apply_controls()
+        mujoco.mj_forward(m, d)
+        self._sample_mocap(force=True)
+        self._sample_pressure()
+        return self.state()
+
+    # ------------------------------------------------------------------ commands
+    def set_command(self, command: Command | None = None, **fields) -> None:
+        """Replace the held command, or change some of its fields: ``set_command(jam=False)``."""
+        cmd = command if command is not None else self.command
+        if fields:
+            unknown = set(fields) - set(Command.__dataclass_fields__)
+            if unknown:
+                raise ValueError(f"unknown command field(s): {', '.join(sorted(unknown))}")
+            cmd = replace(cmd, **fields)
+        r = np.asarray(cmd.rotor_speed_cmd_rad_s, float)
+        pc = np.asarray(cmd.chamber_pressure_cmd_kpa, float)
+        if r.shape != (6,) or not np.all(np.isfinite(r)):
+            raise ValueError(f"rotor_speed_cmd_rad_s must be 6 finite numbers, got {r!r}")
+        if pc.shape != (3,) or not np.all(np.isfinite(pc)):
+            raise ValueError(f"chamber_pressure_cmd_kpa must be 3 finite numbers, got {pc!r}")
+        if not math.isfinite(cmd.eta_target_rad):
+            raise ValueError("eta_target_rad must be finite")
+        self.command = cmd
+
+    def set_flight_reference(self, reference: FlightReference) -> None:
+        self.flight_reference = reference
+
+    def set_arm_target(self, p_S0S1_m: np.ndarray) -> None:
+        p = np.asarray(p_S0S1_m, float)
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            raise ValueError(f"arm target must be 3 finite numbers (m, in S0), got {p!r}")
+        self.arm_target_S0_m = p
+
+    def set_loops(self, *, flight: FlightLoop | None = None, arm: ArmLoop | None = None) -> None:
+        """Attach controllers; each runs at its ``rate_hz`` from the next step on."""
+        self.flight, self.arm = flight, arm
+        self._next_flight = self._next_arm = self.data.time
+
+    def add_disturbance(self, disturbance: ExternalForce) -> None:
+        """Apply ``force_I_n`` at ``point_B_m`` of body ``body`` from ``start_s`` for ``duration_s``."""
+        if mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, disturbance.body) < 0:
+            raise ValueError(f"disturbance body {disturbance.body!r} is not in the model")
+        f = np.asarray(disturbance.force_I_n, float)
+        if f.shape != (3,) or not np.all(np.isfinite(f)):
+            raise ValueError("disturbance force_I_n must be 3 finite numbers")
+        if disturbance.duration_s < 0 or disturbance.ramp_s < 0:
+            raise ValueError("disturbance duration_s and ramp_s must be >= 0")
+        self._disturbances.append(disturbance)
+
+    def clear_disturbances(self) -> None:
+        self._disturbances = []
+
+    def set_on_stand(self, on_stand: bool) -> None:
+        """Weld the vehicle to the test stand where it is now (or release it)."""
+        m, d = self.model, self.data
+        if on_stand:
+            # weld data: anchor(3), relpose pos(3), quat(4), torquescale. body2 = world: the
+            # relative pose is the vehicle pose in the world frame, inverted into the vehicle frame
+            q = self._qadr_free
+            p = d.qpos[q:q + 3].copy()
+            quat = d.qpos[q + 3:q + 7].copy()
+            R = matrix_from_quat(quat)
+            pos_rel = -R.T @ p
+            quat_inv = np.array([quat[0], -quat[1], -quat[2], -quat[3]])
+            m.eq_data[self._eq_stand, :] = 0.0
+            m.eq_data[self._eq_stand, 3:6] = pos_rel
+            m.eq_data[self._eq_stand, 6:10] = quat_inv
+            m.eq_data[self._eq_stand, 10] = 1.0
+            d.qvel[self._dadr_free:self._dadr_free + 6] = 0.0
+        d.eq_active[self._eq_stand] = 1 if on_stand else 0
+        self.on_stand = bool(on_stand)
+
+    def set_stiffening_layer(self, present: bool) -> None:
+        """Mount or remove the stiffening sleeve at run time (bench tests: 'no layer')."""
+        if self.layer is None:
+            raise ValueError("the rigid arm has no stiffening layer")
+        self.layer.set_has_layer(present, self.data.qpos)
+        if present and self.command.jam:
+            self.layer.set_jammed(True, self.data.qpos)
+
+    # ------------------------------------------------------------------ stepping
+    def hover_wrench_B(self) -> np.ndarray:
+        """Body wrench (6,) [F_B; tau_B] that cancels gravity on the whole robot as it is now."""
+        d = self.data
+        q = self._qadr_free
+        R = matrix_from_quat(d.qpos[q + 3:q + 7])
+        mass = float(self.model.body_subtreemass[self._id_vehicle])
+        c_B = R.T @ (d.subtree_com[self._id_vehicle] - d.qpos[q:q + 3])
+        F_B = R.T @ np.array([0.0, 0.0, mass * GRAVITY_M_S2])
+        return np.concatenate([F_B, np.cross(c_B, F_B)])
+
+    def hover_rotor_speeds(self) -> np.ndarray:
+        """Rotor speeds (6,) rad/s from the inverse allocation of ``hover_wrench_B``."""
+        return self.alloc.solve(self.hover_wrench_B()).omega_rad_s
+
+    def _apply_controls(self) -> None:
+        d = self.data
+        d.ctrl[self._act_rotor] = self._cF * self.omega**2
+        if self._act_grip is not None:
+            d.ctrl[self._act_grip] = float(np.clip(self.command.gripper_opening_m, 0.0, self.config.model.end_effector_params.gripper_opening_max_m)) / 2
+        if self._act_spindle is not None:
+            d.ctrl[self._act_spindle] = self.command.spindle_speed_rad_s
+
+    def _apply_disturbances(self) -> None:
+        d = self.data
+        d.xfrc_applied[:] = 0.0
+        self._ext_wrench_B = np.zeros(6)
+        t = d.time
+        for dist in self._disturbances:
+            if t < dist.start_s or t > dist.start_s + dist.duration_s:
+                continue
+            ramp = dist.ramp_s
+            s = 1.0
+            if ramp > 0:
+                s = min(1.0, (t - dist.start_s) / ramp, (dist.start_s + dist.duration_s - t) / ramp)
+            F = s * np.asarray(dist.force_I_n, float)
+            b = self.model.body(dist.body).id
+            R = d.xmat[b].reshape(3, 3)
+            p_I = d.xpos[b] + R @ np.asarray(dist.point_B_m, float)
+            d.xfrc_applied[b, :3] += F
+            d.xfrc_applied[b, 3:] += np.cross(p_I - d.xipos[b], F)
+            if b == self._id_vehicle or self._is_descendant(b, self._id_vehicle):
+                Rv = d.xmat[self._id_vehicle].reshape(3, 3)
+                r_B = Rv.T @ (p_I - d.xpos[self._id_vehicle])
+                F_B = Rv.T @ F
+                self._ext_wrench_B += np.concatenate([F_B, np.cross(r_B, F_B)])
+
+    def _run_loops(self) -> None:
+        t = self.data.time
+        eps = 1e-9
+        if self.flight is not None and t + eps >= self._next_flight:
+            self._next_flight += 1.0 / getattr(self.flight, "rate_hz", self.config.flight_rate_hz)
+            cmd = np.asarray(self.flight.update(self.sensors(), self.flight_reference), float)
+            if cmd.shape != (6,) or not np.all(np.isfinite(cmd)):
+                raise SimulationError(f"flight loop returned invalid rotor speeds {cmd!r}")
+            self.command = replace(self.command, rotor_speed_cmd_rad_s=cmd)
+        if self.arm is not None and t + eps >= self._next_arm:
+            self._next_arm += 1.0 / getattr(self.arm, "rate_hz", self.config.arm_rate_hz)
+            pc = np.asarray(self.arm.update(self.sensors(), self.arm_target_S0_m), float)
+            if pc.shape != (3,) or not np.all(np.isfinite(pc)):
+                raise SimulationError(f"arm loop returned invalid chamber pressures {pc!r}")
+            self.command = replace(self.command, chamber_pressure_cmd_kpa=pc)
+
+    def _sample_mocap(self, force: bool = False) -> None:
+        d, mc = self.data, self.config.mocap
+        t = d.time
+        if not force and t + 1e-9 < self._next_mocap:
+            return
+        self._next_mocap = t + 1.0 / mc.rate_hz if force else self._next_mocap + 1.0 / mc.rate_hz
+        q = self._qadr_free
+        p = d.qpos[q:q + 3].copy()
+        R = matrix_from_quat(d.qpos[q + 3:q + 7])
+        tip = self._p_S0S1()
+        if self.config.sensor_noise:
+            p = p + self._rng_mocap.normal(0.0, mc.position_noise_m, 3)
+            a = self._rng_mocap.normal(0.0, mc.attitude_noise_rad, 3)
+            R = R @ rot_z(a[2]) @ rot_y(a[1]) @ rot_x(a[0])
+            tip = tip + self._rng_tip.normal(0.0, self.config.tip_noise_m, 3)
+        self._mocap_queue.append((t, p, R, tip))
+        self._release_mocap()
+
+    def _release_mocap(self) -> None:
+        t = self.data.time
+        lat = self.config.mocap.latency_s
+        while self._mocap_queue and self._mocap_queue[0][0] + lat <= t + 1e-9:
+            self._mocap_avail.append(self._mocap_queue.popleft())
+            if len(self._mocap_avail) > 2:
+                self._mocap_avail.pop(0)
+        if not self._mocap_avail and self._mocap_queue:
+            # before the first sample arrives the bridge repeats the first one
+            self._mocap_avail.append(self._mocap_queue[0])
+
+    def _sample_pressure(self) -> None:
+        p = self.pneu.p_chamber_kpa
+        self._pressure_meas = sense_pressure(p, self._rng_pressure, self.config.model.soft_arm) if self.config.sensor_noise else p.copy()
+
+    def _physics_step(self) -> None:
+        m, d = self.model, self.data
+        self._run_loops()
+        cmd = self.command
+        dt = self.dt
+        # pressure sensor at the PWM rate (the valve driver's feedback and the arm's reading)
+        if d.time + 1e-9 >= self._next_pressure:
+            self._sample_pressure()
+            self._next_pressure += 1.0 / self.config.model.soft_arm.valve_pwm_hz
+        eff = self.pneu.step(dt, cmd.chamber_pressure_cmd_kpa, self._pressure_meas, cmd.jam)
+        if self.layer is not None:
+            pp = self.config.pneumatics
+            if not self.layer.jammed and self.pneu.p_layer_kpa <= pp.jam_on_kpa:
+                self.layer.set_jammed(True, d.qpos)
+            elif self.layer.jammed and self.pneu.p_layer_kpa >= pp.jam_off_kpa:
+                self.layer.set_jammed(False, d.qpos)
+            self.layer.update(d.qpos)
+            d.ctrl[self._act_chamber] = SIM_ARM.chamber_force_max_n * eff / abs(self.config.pneumatics.pump_vacuum_kpa)
+        self.omega = motor_step(self.omega, np.asarray(cmd.rotor_speed_cmd_rad_s, float), dt, self._vp)
+        d.ctrl[self._act_servo] = self.servo.torque(cmd.eta_target_rad, float(d.qpos[self._qadr_rot]), float(d.qvel[self._dadr_rot]), dt)
+        self._apply_controls()
+        self._apply_disturbances()
+        mujoco.mj_step(m, d)
+        self._sample_mocap()
+        self._check()
+
+    def _check(self) -> None:
+        d = self.data
+        bad = int(d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number)
+        if bad > self._warn0 or not np.all(np.isfinite(d.qpos)):
+            self._warn0 = bad
+            raise SimulationError(f"MuJoCo instability at t = {d.time:.4f} s (bad qacc / NaN)")
+
+    def warnings(self) -> dict[str, int]:
+        """MuJoCo warning counters since reset (name -> count), only the non-zero ones."""
+        return {mujoco.mjtWarning(i).name: int(self.data.warning[i].number) for i in range(len(self.data.warning)) if self.data.warning[i].number}
+
+    def step(self, duration_s: float | None = None) -> TwinState:
+        """Advance by ``duration_s`` (default one physics step) and return the new state."""
+        n = 1 if duration_s is None else int(round(duration_s / self.dt))
+        if duration_s is not None and (not math.isfinite(duration_s) or duration_s < 0):
+            raise ValueError(f"duration_s must be >= 0, got {duration_s}")
+        for _ in range(n):
+            self._physics_step()
+        return self.state()
+
+    # ------------------------------------------------------------------ outputs
+    def _p_S0S1(self) -> np.ndarray:
+        d = self.data
+        R0 = d.xmat[self._id_base].reshape(3, 3)
+        return R0.T @ (d.site_xpos[self._site_tip] - d.xpos[self._id_base])
+
+    def chamber_lengths_m(self) -> np.ndarray:
+        if self.soft:
+            return self.data.ten_length[self._ten_chamber].copy()
+        return np.full(3, self.config.model.soft_arm.length_m)
+
+    def _vehicle_pose(self) -> VehiclePose:
+        d = self.data
+        q, v = self._qadr_free, self._dadr_free
+        R = matrix_from_quat(d.qpos[q:q + 7][3:])
+        return VehiclePose(p_IB=d.qpos[q:q + 3].copy(), R_IB=R, v_IB=d.qvel[v:v + 3].copy(), omega_B=d.qvel[v + 3:v + 6].copy())
+
+    def _ee_contact_force_I(self) -> np.ndarray:
+        m, d = self.model, self.data
+        total = np.zeros(3)
+        f6 = np.zeros(6)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            b1, b2 = int(m.geom_bodyid[c.geom1]), int(m.geom_bodyid[c.geom2])
+            in1, in2 = b1 in self._ee_bodies, b2 in self._ee_bodies
+            if in1 == in2:
+                continue
+            mujoco.mj_contactForce(m, d, i, f6)
+            f_I = c.frame.reshape(3, 3).T @ f6[:3]  # force of geom1 on geom2, in I
+            total += f_I if in2 else -f_I
+        return total
+
+    def state(self) -> TwinState:
+        d = self.data
+        tip = self._p_S0S1()
+        try:
+            a = arc_from_tip(tip)
+            arc = (a.curvature_1_m, a.phi_rad, a.theta_rad, a.length_m)
+        except ValueError:
+            arc = (0.0, 0.0, 0.0, 0.0)
+        sp = self._jnt_spindle
+        return TwinState(
+            t_s=float(d.time),
+            vehicle=self._vehicle_pose(),
+            rotor_speed_rad_s=self.omega.copy(),
+            eta_rad=float(d.qpos[self._qadr_rot]),
+            eta_rate_rad_s=float(d.qvel[self._dadr_rot]),
+            chamber_length_m=self.chamber_lengths_m(),
+            chamber_pressure_kpa=self.pneu.p_chamber_kpa.copy(),
+            arc=arc,
+            p_IS1=d.site_xpos[self._site_tip].copy(),
+            R_IS1=d.site_xmat[self._site_tip].reshape(3, 3).copy(),
+            p_IE=d.site_xpos[self._site_ee].copy(),
+            R_IE=d.site_xmat[self._site_ee].reshape(3, 3).copy(),
+            contact_force_I_n=self._ee_contact_force_I(),
+            external_wrench_B=self._ext_wrench_B.copy(),
+            jammed=bool(self.layer.jammed) if self.layer is not None else False,
+            gripper_opening_m=float(2 * d.qpos[self.model.jnt_qposadr[self._jnt_grip]]) if self._jnt_grip is not None else 0.0,
+            spindle_angle_rad=float(d.qpos[self.model.jnt_qposadr[sp]]) if sp is not None else 0.0,
+            on_stand=self.on_stand,
+        )
+
+    def sensors(self) -> Sensors:
+        """What the onboard software sees now (delayed, noisy); draws no random numbers."""
+        d = self.data
+        self._release_mocap()
+        avail = self._mocap_avail
+        t1, p1, R1, tip = avail[-1]
+        if len(avail) >= 2 and avail[-1][0] > avail[-2][0]:
+            t0, p0, R0, _ = avail[-2]
+            h = t1 - t0
+            v = (p1 - p0) / h
+            dR = R0.T @ R1
+            # log map of the small relative rotation, body frame
+            ang = math.acos(max(-1.0, min(1.0, (np.trace(dR) - 1) / 2)))
+            w = np.array([dR[2, 1] - dR[1, 2], dR[0, 2] - dR[2, 0], dR[1, 0] - dR[0, 1]])
+            omega = w * (0.5 if ang < 1e-9 else ang / (2 * math.sin(ang))) / h
+        else:
+            v, omega = np.zeros(3), np.zeros(3)
+        eta = float(d.qpos[self._qadr_rot])
+        res = 2 * math.pi / ENCODER_TICKS_PER_REV / self.config.model.manipulator.gear_ratio
+        eta_meas = round(eta / res) * res
+        try:
+            lengths = inverse_kinematics(tip, self.config.model.soft_arm)
+        except ValueError:
+            lengths = np.full(3, self.config.model.soft_arm.length_m)
+        return Sensors(
+            t_s=float(d.time),
+            mocap=VehiclePose(p_IB=p1.copy(), R_IB=R1.copy(), v_IB=v, omega_B=omega),
+            rotor_speed_rad_s=self.omega.copy(),
+            eta_rad=eta_meas,
+            eta_rate_rad_s=float(d.qvel[self._dadr_rot]),
+            chamber_pressure_kpa=self._pressure_meas.copy(),
+            chamber_length_m=lengths,
+            p_S0S1_m=tip.copy(),
+            jammed=bool(self.command.jam),
+        )
+
+    def body_poses(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """Every named body's pose in I: name -> (p (3,), quat wxyz (4,))."""
+        m, d = self.model, self.data
+        return {m.body(b).name: (d.xpos[b].copy(), d.xquat[b].copy()) for b in range(1, m.nbody)}
+
+    def body_meshes(self):
+        """Triangle meshes of every body's visible geoms in the body frame (see sim/meshes.py)."""
+        from aersom_twin.sim.meshes import body_meshes
+
+        return body_meshes(self.model)
+
+    @property
+    def time_s(self) -> float:
+        return float(self.data.time)
+
+
+__all__ = ["SimulationError", "Twin", "TwinConfig"]
