@@ -293,6 +293,50 @@ class PneumaticsParams:
     jam_off_kpa: float = -15.0  # and release above -15 kPa
 
 
+@dataclass(frozen=True, kw_only=True)
+class DepthCameraParams:
+    """Intel RealSense D435i depth stream (End-Effector Trajectory Generation: the target points are
+    measured offline with a D435i). Datasheet figures unless marked."""
+
+    width_px: int = 848  # D435i datasheet: 848 x 480 is Intel's recommended best-depth mode
+    height_px: int = 480
+    hfov_deg: float = 87.0  # D435i datasheet: depth FOV 87 x 58 deg
+    vfov_deg: float = 58.0
+    baseline_m: float = 0.050  # D435i datasheet: 50 mm stereo baseline
+    # Intel "Tuning depth cameras for best performance": RMS depth error = z^2 * subpixel / (f_px * baseline);
+    # subpixel 0.08 is the typical value that note quotes for D4xx.
+    subpixel_rms: float = 0.08
+    min_range_m: float = 0.20  # assumed: D435i min-Z is ~0.2 m at 848 x 480 (datasheet gives ~0.28 m at 1280 x 720)
+    max_range_m: float = 3.0  # assumed: beyond ~3 m the 2 % accuracy spec no longer holds
+    # assumed: stereo matching fails on surfaces seen at grazing incidence; dropout probability
+    # rises linearly from 0 at 65 deg to 1 at 85 deg between ray and surface normal.
+    grazing_start_deg: float = 65.0
+    grazing_end_deg: float = 85.0
+    random_dropout: float = 0.005  # assumed: 0.5 % isolated invalid pixels
+    flying_pixel_fraction: float = 0.001  # assumed: 0.1 % pixels with a gross depth error (outliers)
+
+
+@dataclass(frozen=True, kw_only=True)
+class BladeParams:
+    """Lab-scale wind-turbine blade of Physical Interaction with Wind Turbine Blade (fig_Exp4_Snapshot).
+    assumed: the paper shows a ~1 m blade section but gives no dimensions; NACA 44xx sections,
+    linear chord taper, thickness taper and twist are typical of small-turbine blades."""
+
+    span_m: float = 1.0
+    root_chord_m: float = 0.22
+    tip_chord_m: float = 0.09
+    root_thickness: float = 0.18  # NACA 4418 at the root
+    tip_thickness: float = 0.12  # NACA 4412 at the tip
+    max_camber: float = 0.04  # NACA 4 4xx: 4 % camber
+    camber_position: float = 0.4  # NACA 4 4xx: at 40 % chord
+    root_twist_deg: float = 12.0
+    tip_twist_deg: float = 0.0
+    pitch_axis_chord_fraction: float = 0.25  # sections twist about the quarter-chord line
+    # assumed scene placement: span along y_I, chord vertical, suction side facing -x_I (towards a
+    # robot approaching along +x), pitch axis at x = 1.0 m, z = 1.2 m (hover height of the tests).
+    p_I_m: tuple[float, float, float] = (1.0, 0.0, 1.2)
+
+
 VEHICLE = VehicleParams()
 MANIPULATOR = ManipulatorParams()
 SOFT_ARM = SoftArmParams()
@@ -305,6 +349,8 @@ BATTERY = BatteryParams()
 SIM = SimParams()
 SIM_ARM = SimArmParams()
 PNEUMATICS = PneumaticsParams()
+DEPTH_CAMERA = DepthCameraParams()
+BLADE = BladeParams()
 
 # Paper figures the twin is compared against (kept here so experiments and tests share them).
 PAPER_WORKSPACE_MM = {"length_mm": 138.0, "width_mm": 158.0, "height_mm": 42.0}  # fig_forwardKin(c)
@@ -336,6 +382,10 @@ __all__ = [
     "PneumaticsParams",
     "SIM_ARM",
     "PNEUMATICS",
+    "DepthCameraParams",
+    "BladeParams",
+    "DEPTH_CAMERA",
+    "BLADE",
     "PAPER_WORKSPACE_MM",
 ]
 
