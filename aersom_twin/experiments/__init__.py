@@ -13,6 +13,7 @@ from types import ModuleType
 
 EXPERIMENTS: dict[str, str] = {
     "workspace": "aersom_twin.experiments.workspace",
+    "hysteresis": "aersom_twin.experiments.hysteresis",
 }
 
 
