@@ -48,7 +48,10 @@ class Dashboard:
         )
         self.live.on_event(lambda level, msg: self.notify_all("Twin", msg, level=level))
         self.scene = SceneSync(self.server, self.live, rate_hz=cfg.scene_rate_hz, trail_length=cfg.trail_length)
-        self.scene.build(self.live.twin)
+        try:
+            self.scene.build(self.live.twin)
+        except Exception:
+            log.exception("robot meshes unavailable; the scene shows no robot")
         self.server.scene.set_up_direction("+z")
         self.server.scene.add_grid("/ground", width=10.0, height=10.0, cell_size=0.5, position=(0.0, 0.0, 0.0))
 

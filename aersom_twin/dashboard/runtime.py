@@ -112,6 +112,20 @@ class History:
         return {"t": out[0], **{c: out[i + 1] for i, c in enumerate(self.channels)}}
 
 
+def physics_dt(twin: Any) -> float:
+    """The twin's physics step (s)."""
+    dt = getattr(twin, "dt", None)
+    return float(dt) if dt else 1.0 / float(twin.config.model.physics_rate_hz)
+
+
+def body_pose_list(twin: Any) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """[(body, p_I (3,), quat_wxyz (4,))] of every drawn body."""
+    poses = twin.body_poses()
+    if isinstance(poses, dict):
+        return [(name, p, q) for name, (p, q) in poses.items()]
+    return list(poses)
+
+
 Sampler = Callable[[Any, Any, Any], dict[str, float]]
 
 
@@ -143,6 +157,7 @@ class LiveTwin:
         self.twin = make_twin()
         self.driver: Driver = ManualDriver(self.twin)
         self.error: str | None = None
+        self.halted: str | None = None
         self.dropped_s = 0.0
         self._listeners: list[Callable[[str, str], None]] = []
         self._stop = threading.Event()
@@ -202,6 +217,7 @@ class LiveTwin:
         with self.lock:
             self.replace_twin(self._make_twin())
             self.error = None
+            self.halted = None
 
     def _resync(self) -> None:
         self._wall0 = time.perf_counter()
@@ -241,16 +257,32 @@ class LiveTwin:
                 self.dropped_s += behind - self.tick_s
                 self._sim0 = twin.time_s + self.tick_s - (now - self._wall0)
                 behind = self.tick_s
-            if twin.diverged is None and behind > 0:
-                dt_phys = 1.0 / twin.config.physics_rate_hz if hasattr(twin, "config") else 0.001
+            if self.halted is None and behind > 0:
+                dt_phys = physics_dt(twin)
                 n = int(behind / dt_phys + 1e-9)
                 if n > 0:
-                    self.driver.step(n * dt_phys)
+                    try:
+                        self.driver.step(n * dt_phys)
+                    except Exception as exc:
+                        # The twin itself failed (MuJoCo instability...): hold it where it is, keep
+                        # serving, and say so; Reset twin starts a fresh one.
+                        self.halted = f"{type(exc).__name__}: {exc}"
+                        name = self.driver.name
+                        abort = getattr(self.driver, "abort", None)
+                        if callable(abort) and name != "manual":
+                            try:
+                                abort(f"twin failed: {self.halted}")
+                            except Exception:
+                                log.exception("driver abort failed")
+                        self.driver = ManualDriver(self.twin)
+                        self._emit("error", f"The twin stopped ({self.halted}). Status ▸ Twin ▸ Reset twin starts a fresh one.")
                     self.steps += 1
                     if self.driver.done:
                         name = self.driver.name
                         self.driver = ManualDriver(self.twin)
                         self._emit("info", f"{name} finished")
+            if self.halted is not None:
+                self._resync()  # a held twin is not "behind"
             self.snapshot = self._take_snapshot(now, self._measure_rtf(now, twin.time_s))
 
     def _measure_rtf(self, wall_s: float, sim_s: float, window_s: float = 5.0) -> float:
@@ -278,13 +310,13 @@ class LiveTwin:
         return LiveSnapshot(
             t_s=float(state.t_s),
             wall_s=wall_s,
-            poses=twin.body_poses(),
+            poses=body_pose_list(twin),
             state=state,
             sensors=sensors,
             rtf=rtf,
             battery=self.battery.reading(),
             driver=self.driver.name,
-            diverged=twin.diverged,
+            diverged=self.halted or getattr(twin, "diverged", None),
             error=self.error,
             extra=extra_fn() if callable(extra_fn) else {},
         )

@@ -27,6 +27,38 @@ def _rgb_opacity(rgba) -> tuple[tuple[int, int, int], float | None]:
     return rgb, (a if a < 0.999 else None)
 
 
+def _per_body_parts(meshes) -> dict[str, list[tuple[tuple, np.ndarray, np.ndarray]]]:
+    """Merge a body's geoms by colour: {body: [(rgba, vertices (N, 3) f32, faces (M, 3) u32)]}.
+
+    Accepts ``sim.meshes.body_meshes`` output ({body: [GeomMesh]}) or [(body, trimesh, rgba)]."""
+    groups: dict[str, dict[tuple, list[tuple[np.ndarray, np.ndarray]]]] = {}
+    items = meshes.items() if isinstance(meshes, dict) else ((b, [(m, c)]) for b, m, c in meshes)
+    for body, geoms in items:
+        by_color = groups.setdefault(body, {})
+        for g in geoms:
+            if isinstance(g, tuple):
+                mesh, rgba = g
+                V, F = np.asarray(mesh.vertices), np.asarray(mesh.faces)
+            else:
+                V, F, rgba = np.asarray(g.vertices_m), np.asarray(g.faces), g.rgba
+            if float(np.asarray(rgba)[3]) <= 0.0 or len(F) == 0:
+                continue
+            by_color.setdefault(tuple(round(float(c), 3) for c in rgba), []).append((V, F))
+    out: dict[str, list] = {}
+    for body, by_color in groups.items():
+        parts = []
+        for rgba, pieces in by_color.items():
+            offset, Vs, Fs = 0, [], []
+            for V, F in pieces:
+                Vs.append(V)
+                Fs.append(F + offset)
+                offset += len(V)
+            parts.append((rgba, np.concatenate(Vs).astype(np.float32), np.concatenate(Fs).astype(np.uint32)))
+        if parts:
+            out[body] = parts
+    return out
+
+
 class SceneSync:
     """Robot bodies under ``/robot``; ``frames_sent`` counts streamed pose frames (for the
     30 Hz figure); ``paused`` stops the live stream (replay drives the bodies instead)."""
@@ -50,23 +82,25 @@ class SceneSync:
     # ---- meshes -----------------------------------------------------------------------------
     def build(self, twin: Any) -> None:
         """(Re)send the meshes of ``twin``'s bodies. Called again when the twin is replaced."""
-        from aersom_twin.sim.meshes import body_meshes
+        self._built_for = twin  # also on failure: retry only for the next twin, not every frame
+        meshes = twin.body_meshes() if hasattr(twin, "body_meshes") else None
+        if meshes is None:
+            from aersom_twin.sim.meshes import body_meshes
 
+            meshes = body_meshes(twin)
         with self._lock:
             for h in self._handles.values():
                 h.remove()
             self._handles.clear()
-            for body, mesh, rgba in body_meshes(twin):
-                rgb, opacity = _rgb_opacity(rgba)
-                self._handles[body] = self.server.scene.add_mesh_simple(
-                    f"/robot/{body}",
-                    vertices=np.asarray(mesh.vertices, dtype=np.float32),
-                    faces=np.asarray(mesh.faces, dtype=np.uint32),
-                    color=rgb,
-                    opacity=opacity,
-                    flat_shading=False,
-                )
-            self._built_for = twin
+            for body, parts in _per_body_parts(meshes).items():
+                node = self.server.scene.add_frame(f"/robot/{body}", show_axes=False)
+                self._handles[body] = node
+                # one mesh per colour inside the body: few nodes, and only the body node moves
+                for k, (rgba, V, F) in enumerate(parts):
+                    rgb, opacity = _rgb_opacity(rgba)
+                    self.server.scene.add_mesh_simple(
+                        f"/robot/{body}/m{k}", vertices=V, faces=F, color=rgb, opacity=opacity, flat_shading=False
+                    )
             self._trail.clear()
 
     @property

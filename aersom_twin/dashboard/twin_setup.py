@@ -52,13 +52,18 @@ class LiveSetup:
 
     def make_twin(self) -> Any:
         from aersom_twin.control.flight import FlightController
-        from aersom_twin.sim import Twin, TwinConfig
+        from aersom_twin.sim import ModelConfig, Twin, TwinConfig
 
-        twin = Twin(TwinConfig(end_effector="gripper", arm="soft", layer="jammed", scene=self.scene_objects))
-        twin.reset(seed=0, p_IB=self.hover_p_IB.copy(), R_IB=np.eye(3), eta_rad=0.0)
-        twin.flight = FlightController()
-        twin.flight_reference = FlightReference(p_IB_d=self.hover_p_IB.copy())
-        twin.arm = _arm_loop()
+        cfg = TwinConfig(
+            model=ModelConfig(end_effector="gripper", arm_type="soft", scene=self.scene_objects),
+            p_IB0_m=tuple(float(x) for x in self.hover_p_IB),
+        )
+        twin = Twin(cfg, flight=FlightController(), arm=_arm_loop())
+        twin.reset(0)
+        # Start hovering, not dropping: rotors at the hover speeds the controller would settle to.
+        hover = getattr(twin, "hover_rotor_speeds", None)
+        if callable(hover):
+            twin.reset(0, rotor_speed_rad_s=hover())
         return twin
 
     @staticmethod
