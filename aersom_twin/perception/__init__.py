@@ -10,20 +10,63 @@ Typical use (the dashboard's path)::
 
     cloud = load_cloud("web_assets/clouds/blade_d435i.ply")        # or PointCloud.from_array(X)
     kept, report = filter_cloud(cloud)                             # FilterReport: in / removed / kept
-    fit = fit_surface(kept.points, progress=cb)                    # FitResult: surface + FitReport
-    V, F, _ = fit.surface.tessellate()                             # mesh in the cloud's frame
-    picker = SurfacePicker(fit.surface, p_IC, R_IC)                # rays in I
+    fit = fit_cloud(kept, progress=cb)          # FitResult: surface (with the camera pose) + FitReport
+    V_I, F = surface_mesh_I(fit.surface)                           # covered surface mesh in I
+    picker = SurfacePicker(fit.surface)      # frame pose from the cloud; rays in I
     hit = picker.pick(origin_I, direction_I)                       # PickHit or None
-    target = contact_target_at(fit.surface, hit.uv, p_IC, R_IC)
+    target = hit.target()                                          # or contact_targets_at(surface, uv)
     p_IE_d, R_IE_d = target.end_effector_pose(depth_m=0.01)
 """
 
+from aersom_twin.perception._blade import blade_mesh, blade_pose_I, blade_trimesh, naca4_section
+from aersom_twin.perception._camera import DepthCamera, DepthCapture
+from aersom_twin.perception._cloud import (
+    FilterConfig,
+    FilterReport,
+    PointCloud,
+    filter_cloud,
+    fit_cloud,
+    load_cloud,
+    save_ply,
+)
+from aersom_twin.perception._contact import (
+    ContactTarget,
+    PickHit,
+    SurfacePicker,
+    contact_targets_at,
+    random_contact_targets,
+    surface_mesh_I,
+)
 from aersom_twin.perception._errors import CloudError, SurfaceError
 from aersom_twin.perception._fit import FitConfig, FitReport, FitResult, fit_surface, validate_points
+from aersom_twin.perception._frames import look_at, points_to_camera, points_to_inertial, vectors_to_inertial
 from aersom_twin.perception._nurbs import NurbsSurface, SurfaceFrame, bspline_surface, clamped_uniform_knots
 
 __all__ = [
     "CloudError",
+    "ContactTarget",
+    "DepthCamera",
+    "DepthCapture",
+    "FilterConfig",
+    "FilterReport",
+    "PickHit",
+    "PointCloud",
+    "SurfacePicker",
+    "blade_mesh",
+    "blade_pose_I",
+    "blade_trimesh",
+    "contact_targets_at",
+    "filter_cloud",
+    "fit_cloud",
+    "load_cloud",
+    "look_at",
+    "naca4_section",
+    "points_to_camera",
+    "points_to_inertial",
+    "random_contact_targets",
+    "save_ply",
+    "surface_mesh_I",
+    "vectors_to_inertial",
     "FitConfig",
     "FitReport",
     "FitResult",
