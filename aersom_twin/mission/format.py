@@ -1,0 +1,523 @@
+"""The mission file format: frozen keyword-only dataclasses, one per YAML mapping, with their
+constraints; ``load_mission`` is the one strict boundary from a YAML file to a ``Mission`` (every
+check runs before anything is simulated) and ``mission_json_schema`` generates the JSON Schema
+from the same definition. missions/README.md documents it for people.
+
+Imports the standard library, numpy, yaml, params and arm (workspace and IK for arm targets).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal, Union
+
+import numpy as np
+
+from aersom_twin.mission._spec import MissionError, json_schema, parse, spec
+from aersom_twin.params import END_EFFECTOR, MANIPULATOR, SOFT_ARM, VEHICLE
+
+ETA_LIMIT_DEG = MANIPULATOR.angle_limit_deg
+GRIPPER_MAX_M = END_EFFECTOR.gripper_opening_max_m
+FOOT_B_M = VEHICLE.landing_gear_foot_B_m
+SCHEMA_ID = "https://aersom-twin.invalid/mission.schema.json"
+
+Vec3 = tuple[float, float, float]
+
+
+def _ws_box() -> tuple[list[float], list[float]]:
+    from aersom_twin.arm import kinematic_workspace
+
+    ws = kinematic_workspace(samples_per_chamber=21)
+    return [round(float(v), 4) for v in ws.lower_m - 5e-4], [round(float(v), 4) for v in ws.upper_m + 5e-4]
+
+
+WS_LOWER_M, WS_UPPER_M = _ws_box()
+
+
+# ----------------------------------------------------------------------------- robot and scene
+
+
+@dataclass(frozen=True, kw_only=True)
+class StartState:
+    """Where the vehicle starts, at rest."""
+
+    position_m: Vec3 = spec(doc="vehicle origin p_IB in the inertial frame (z up)", default=(0.0, 0.0, 1.5),
+                            items_min=[-50.0, -50.0, 0.0], items_max=[50.0, 50.0, 50.0], unit="m")
+    yaw_deg: float = spec(doc="initial heading", default=0.0, minimum=-180.0, maximum=180.0, unit="deg")
+    eta_deg: float = spec(doc="initial rotary-mechanism angle", default=0.0, minimum=-ETA_LIMIT_DEG,
+                          maximum=ETA_LIMIT_DEG, unit="deg")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Robot:
+    """The robot configuration."""
+
+    end_effector: Literal["gripper", "camera_probe", "bolt_installer", "none"] = spec(
+        doc="tool at the soft-arm tip", default="gripper")
+    arm: Literal["soft", "rigid"] = spec(doc="soft arm, or a rigid arm of the same length and mass", default="soft")
+    layer: Literal["jammed", "unjammed", "none"] = spec(doc="initial state of the stiffening layer", default="jammed")
+    mount: Literal["flying", "stand"] = spec(doc="free flight, or vehicle fixed to the test stand", default="flying")
+    physics_rate_hz: float = spec(doc="physics step rate", default=1000.0, minimum=200.0, maximum=10000.0, unit="Hz")
+    start: StartState = spec(doc="initial state", default=StartState())
+
+
+@dataclass(frozen=True, kw_only=True)
+class SceneObject:
+    """A rigid object of the scene (drawn, and collided with where the twin supports it)."""
+
+    name: str = spec(doc="unique object name (letters, digits, underscore)", pattern=r"[A-Za-z0-9_]+")
+    shape: Literal["box", "cylinder", "sphere"] = spec(doc="primitive shape")
+    size_m: Vec3 = spec(doc="box: full extents x y z; cylinder: diameter x, diameter y, length z; sphere: diameters",
+                        items_min=[1e-4] * 3, items_max=[100.0] * 3, unit="m")
+    position_m: Vec3 = spec(doc="centre in the inertial frame", items_min=[-100.0] * 3, items_max=[100.0] * 3, unit="m")
+    rpy_deg: Vec3 = spec(doc="orientation, roll pitch yaw (ZYX)", default=(0.0, 0.0, 0.0),
+                         items_min=[-180.0] * 3, items_max=[180.0] * 3, unit="deg")
+    rgba: tuple[float, float, float, float] = spec(doc="colour", default=(0.6, 0.6, 0.6, 1.0),
+                                                   items_min=[0.0] * 4, items_max=[1.0] * 4)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Scene:
+    """What is around the robot."""
+
+    objects: tuple[SceneObject, ...] = spec(doc="scene objects", default=())
+    cloud: str | None = spec(doc="point-cloud file (.ply/.pcd/.xyz/.npy), relative to the mission file", default=None)
+    surface: str | None = spec(doc="fitted surface file (JSON from `aersom-twin fit`), relative to the mission file",
+                               default=None)
+
+
+# ----------------------------------------------------------------------------- disturbances
+
+
+@dataclass(frozen=True, kw_only=True)
+class Pull:
+    """A timed pull on a point of the vehicle (the wire of the robust flight test)."""
+
+    kind: Literal["pull"] = spec(doc="disturbance kind")
+    start_s: float = spec(doc="start time", minimum=0.0, unit="s")
+    duration_s: float = spec(doc="how long the pull lasts", exclusive_minimum=0.0, maximum=3600.0, unit="s")
+    force_n: Vec3 = spec(doc="force in the inertial frame", items_min=[-500.0] * 3, items_max=[500.0] * 3, unit="N")
+    point_m: Vec3 = spec(doc="application point in the vehicle frame B", default=FOOT_B_M,
+                         items_min=[-2.0] * 3, items_max=[2.0] * 3, unit="m")
+    ramp_s: float = spec(doc="on/off ramp", default=0.05, minimum=0.0, maximum=10.0, unit="s")
+
+
+@dataclass(frozen=True, kw_only=True)
+class RandomPulls:
+    """``count`` pulls drawn from the mission seed inside a time window (random artificial disturbances)."""
+
+    kind: Literal["random_pulls"] = spec(doc="disturbance kind")
+    count: int = spec(doc="number of pulls", minimum=1, maximum=100)
+    window_s: tuple[float, float] = spec(doc="[first start, last end]", items_min=[0.0, 0.0],
+                                         items_max=[3600.0, 3600.0], unit="s")
+    force_n: tuple[float, float] = spec(doc="[min, max] force magnitude", items_min=[0.0, 0.0],
+                                        items_max=[500.0, 500.0], unit="N")
+    duration_s: tuple[float, float] = spec(doc="[min, max] pull duration", items_min=[0.01, 0.01],
+                                           items_max=[60.0, 60.0], unit="s")
+    direction: Literal["horizontal", "any"] = spec(doc="pull directions drawn", default="horizontal")
+    point_m: Vec3 = spec(doc="application point in the vehicle frame B", default=FOOT_B_M,
+                         items_min=[-2.0] * 3, items_max=[2.0] * 3, unit="m")
+    ramp_s: float = spec(doc="on/off ramp", default=0.1, minimum=0.0, maximum=10.0, unit="s")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Gust:
+    """A wind gust: a force on the vehicle's centre rising and falling over ``duration_s``."""
+
+    kind: Literal["gust"] = spec(doc="disturbance kind")
+    start_s: float = spec(doc="start time", minimum=0.0, unit="s")
+    duration_s: float = spec(doc="gust length", exclusive_minimum=0.0, maximum=600.0, unit="s")
+    force_n: Vec3 = spec(doc="peak force in the inertial frame", items_min=[-200.0] * 3, items_max=[200.0] * 3, unit="N")
+
+
+Disturbance = Union[Pull, RandomPulls, Gust]
+
+
+# ----------------------------------------------------------------------------- contact targets
+
+
+@dataclass(frozen=True, kw_only=True)
+class ContactTarget:
+    """A point to touch and the outward surface normal there (inertial frame)."""
+
+    point_m: Vec3 = spec(doc="contact point", items_min=[-100.0] * 3, items_max=[100.0] * 3, unit="m")
+    normal: Vec3 = spec(doc="outward surface normal (normalised on load)", items_min=[-1.0] * 3, items_max=[1.0] * 3)
+
+
+# ----------------------------------------------------------------------------- phases
+
+_NAME = dict(doc="label shown in progress and events (default: the phase type)", default="")
+
+
+@dataclass(frozen=True, kw_only=True)
+class TakeOff:
+    """Climb vertically from the start position to ``height_m``."""
+
+    type: Literal["takeoff"] = spec(doc="phase type")
+    name: str = spec(**_NAME)
+    height_m: float = spec(doc="target height of the vehicle origin", minimum=0.2, maximum=20.0, unit="m")
+    speed_m_s: float = spec(doc="climb speed", default=0.5, exclusive_minimum=0.0, maximum=3.0, unit="m/s")
+    tolerance_m: float = spec(doc="success: position error below", default=0.05, exclusive_minimum=0.0, maximum=1.0, unit="m")
+    timeout_s: float = spec(doc="failure if not reached by then", default=30.0, exclusive_minimum=0.0, maximum=3600.0, unit="s")
+
+
+@dataclass(frozen=True, kw_only=True)
+class GoTo:
+    """Fly to a pose along a straight line at constant speed."""
+
+    type: Literal["goto"] = spec(doc="phase type")
+    name: str = spec(**_NAME)
+    position_m: Vec3 = spec(doc="target vehicle origin", items_min=[-50.0, -50.0, 0.2], items_max=[50.0, 50.0, 50.0], unit="m")
+    yaw_deg: float = spec(doc="target heading", default=0.0, minimum=-180.0, maximum=180.0, unit="deg")
+    speed_m_s: float = spec(doc="travel speed", default=0.5, exclusive_minimum=0.0, maximum=3.0, unit="m/s")
+    tolerance_m: float = spec(doc="success: position error below", default=0.05, exclusive_minimum=0.0, maximum=1.0, unit="m")
+    timeout_s: float = spec(doc="failure if not reached by then", default=60.0, exclusive_minimum=0.0, maximum=3600.0, unit="s")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Hover:
+    """Hold the current reference for ``duration_s``."""
+
+    type: Literal["hover"] = spec(doc="phase type")
+    name: str = spec(**_NAME)
+    duration_s: float = spec(doc="how long", exclusive_minimum=0.0, maximum=3600.0, unit="s")
+    position_m: Vec3 | None = spec(doc="hover point, given as a step reference (null: hold the current reference)",
+                                   default=None, items_min=[-50.0, -50.0, 0.2], items_max=[50.0, 50.0, 50.0], unit="m")
+    yaw_deg: float | None = spec(doc="heading with position_m (null: keep)", default=None, minimum=-180.0,
+                                 maximum=180.0, unit="deg")
+    max_position_error_m: float | None = spec(doc="failure if the position error exceeds it (null: never)",
+                                              default=None, exclusive_minimum=0.0, maximum=10.0, unit="m")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Rotate:
+    """Move the rotary mechanism to ``eta_deg`` (the servo's own speed profile)."""
+
+    type: Literal["rotate"] = spec(doc="phase type")
+    name: str = spec(**_NAME)
+    eta_deg: float = spec(doc="target joint angle", minimum=-ETA_LIMIT_DEG, maximum=ETA_LIMIT_DEG, unit="deg")
+    tolerance_deg: float = spec(doc="success: angle error below", default=1.0, exclusive_minimum=0.0, maximum=20.0, unit="deg")
+    hold_s: float = spec(doc="stay this long after reaching it", default=0.0, minimum=0.0, maximum=3600.0, unit="s")
+    timeout_s: float = spec(doc="failure if not reached by then", default=30.0, exclusive_minimum=0.0, maximum=3600.0, unit="s")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ArmTarget:
+    """Set the soft-arm tip target in the arm base frame S0 (must lie in the arm's workspace)."""
+
+    type: Literal["arm_target"] = spec(doc="phase type")
+    name: str = spec(**_NAME)
+    tip_m: Vec3 = spec(doc="tip target p_S0S1 in S0 (z along the arm); must be reachable", items_min=WS_LOWER_M,
+                       items_max=WS_UPPER_M, unit="m")
+    tolerance_m: float = spec(doc="success: tip error below", default=0.003, exclusive_minimum=0.0, maximum=0.05, unit="m")
+    hold_s: float = spec(doc="stay this long after reaching it", default=0.0, minimum=0.0, maximum=3600.0, unit="s")
+    timeout_s: float = spec(doc="failure if not reached by then", default=20.0, exclusive_minimum=0.0, maximum=3600.0, unit="s")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Jam:
+    """Stiffen the arm (vacuum the jamming layer)."""
+
+    type: Literal["jam"] = spec(doc="phase type")
+    name: str = spec(**_NAME)
+    settle_s: float = spec(doc="wait after the command", default=0.5, minimum=0.0, maximum=60.0, unit="s")
+    timeout_s: float = spec(doc="failure if the layer is not jammed by then", default=5.0, exclusive_minimum=0.0, maximum=600.0, unit="s")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Unjam:
+    """Soften the arm (vent the jamming layer)."""
+
+    type: Literal["unjam"] = spec(doc="phase type")
+    name: str = spec(**_NAME)
+    settle_s: float = spec(doc="wait after the command", default=0.5, minimum=0.0, maximum=60.0, unit="s")
+    timeout_s: float = spec(doc="failure if the layer is still jammed by then", default=5.0, exclusive_minimum=0.0, maximum=600.0, unit="s")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Gripper:
+    """Open or close the gripper."""
+
+    type: Literal["gripper"] = spec(doc="phase type")
+    name: str = spec(**_NAME)
+    action: Literal["open", "close"] = spec(doc="open to the maximum or close fully")
+    tolerance_m: float = spec(doc="success: opening within this of the goal (or blocked by a grasped object)",
+                              default=0.002, exclusive_minimum=0.0, maximum=0.02, unit="m")
+    timeout_s: float = spec(doc="failure if not done by then", default=3.0, exclusive_minimum=0.0, maximum=60.0, unit="s")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Approach:
+    """Move the end-effector to ``standoff_m`` outside the target along its normal, then along
+    -normal until the contact force exceeds ``force_threshold_n``."""
+
+    type: Literal["approach"] = spec(doc="phase type")
+    name: str = spec(**_NAME)
+    target: ContactTarget = spec(doc="contact point and normal")
+    standoff_m: float = spec(doc="start distance along the normal", default=0.10, minimum=0.0, maximum=2.0, unit="m")
+    speed_m_s: float = spec(doc="approach speed along the normal", default=0.05, exclusive_minimum=0.0, maximum=1.0, unit="m/s")
+    force_threshold_n: float = spec(doc="success: contact force above", default=1.0, exclusive_minimum=0.0, maximum=100.0, unit="N")
+    timeout_s: float = spec(doc="failure if no contact by then", default=60.0, exclusive_minimum=0.0, maximum=3600.0, unit="s")
+
+
+@dataclass(frozen=True, kw_only=True)
+class HoldContact:
+    """Keep pushing on the contact for ``duration_s``."""
+
+    type: Literal["hold_contact"] = spec(doc="phase type")
+    name: str = spec(**_NAME)
+    duration_s: float = spec(doc="how long", exclusive_minimum=0.0, maximum=3600.0, unit="s")
+    push_m: float = spec(doc="reference this far past the contact point along -normal", default=0.01, minimum=0.0, maximum=0.2, unit="m")
+    min_force_n: float = spec(doc="failure if the force stays below it for more than 0.5 s", default=0.2, minimum=0.0, maximum=100.0, unit="N")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Insert:
+    """Push the tool ``depth_m`` along -normal of the last contact target (peg-in-hole)."""
+
+    type: Literal["insert"] = spec(doc="phase type")
+    name: str = spec(**_NAME)
+    depth_m: float = spec(doc="insertion depth", exclusive_minimum=0.0, maximum=0.5, unit="m")
+    speed_m_s: float = spec(doc="insertion speed", default=0.01, exclusive_minimum=0.0, maximum=0.5, unit="m/s")
+    max_force_n: float = spec(doc="failure above this contact force", default=40.0, exclusive_minimum=0.0, maximum=500.0, unit="N")
+    timeout_s: float = spec(doc="failure if not inserted by then", default=60.0, exclusive_minimum=0.0, maximum=3600.0, unit="s")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Screw:
+    """Turn the bolt-installer spindle ``turns`` times."""
+
+    type: Literal["screw"] = spec(doc="phase type")
+    name: str = spec(**_NAME)
+    turns: float = spec(doc="spindle turns", exclusive_minimum=0.0, maximum=100.0)
+    spindle_speed_rad_s: float = spec(doc="spindle speed", default=END_EFFECTOR.spindle_speed_rad_s,
+                                      exclusive_minimum=0.0, maximum=END_EFFECTOR.spindle_speed_rad_s, unit="rad/s")
+    timeout_s: float = spec(doc="failure if not turned by then", default=60.0, exclusive_minimum=0.0, maximum=3600.0, unit="s")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Release:
+    """Open the gripper (if any), stop the spindle and back off ``retreat_m`` along the normal."""
+
+    type: Literal["release"] = spec(doc="phase type")
+    name: str = spec(**_NAME)
+    retreat_m: float = spec(doc="back-off distance", default=0.10, minimum=0.0, maximum=2.0, unit="m")
+    speed_m_s: float = spec(doc="back-off speed", default=0.1, exclusive_minimum=0.0, maximum=1.0, unit="m/s")
+    timeout_s: float = spec(doc="failure if not done by then", default=20.0, exclusive_minimum=0.0, maximum=3600.0, unit="s")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Return:
+    """Fly back above the start position at the take-off height (or the start height)."""
+
+    type: Literal["return"] = spec(doc="phase type")
+    name: str = spec(**_NAME)
+    speed_m_s: float = spec(doc="travel speed", default=0.5, exclusive_minimum=0.0, maximum=3.0, unit="m/s")
+    tolerance_m: float = spec(doc="success: position error below", default=0.05, exclusive_minimum=0.0, maximum=1.0, unit="m")
+    timeout_s: float = spec(doc="failure if not reached by then", default=60.0, exclusive_minimum=0.0, maximum=3600.0, unit="s")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Land:
+    """Descend to the ground and settle."""
+
+    type: Literal["land"] = spec(doc="phase type")
+    name: str = spec(**_NAME)
+    speed_m_s: float = spec(doc="descent speed", default=0.3, exclusive_minimum=0.0, maximum=2.0, unit="m/s")
+    ground_height_m: float = spec(doc="height of the vehicle origin when standing on its gear", default=0.32,
+                                  minimum=0.0, maximum=5.0, unit="m")
+    timeout_s: float = spec(doc="failure if not landed by then", default=60.0, exclusive_minimum=0.0, maximum=3600.0, unit="s")
+
+
+Phase = Union[TakeOff, GoTo, Hover, Rotate, ArmTarget, Jam, Unjam, Gripper, Approach, HoldContact, Insert, Screw,
+              Release, Return, Land]
+FLYING_PHASES = ("takeoff", "goto", "return", "land")
+
+
+# ----------------------------------------------------------------------------- metrics
+
+
+@dataclass(frozen=True, kw_only=True)
+class Interval:
+    """A named time interval of the run."""
+
+    name: str = spec(doc="row label", pattern=r"[A-Za-z0-9_\-]+")
+    start_s: float = spec(doc="start", minimum=0.0, unit="s")
+    end_s: float = spec(doc="end", exclusive_minimum=0.0, unit="s")
+
+
+@dataclass(frozen=True, kw_only=True)
+class PoseErrorTable:
+    """Maximum, mean and standard deviation of the absolute vehicle pose errors (cm, deg) per interval
+    (Table_Exp1)."""
+
+    kind: Literal["pose_error_table"] = spec(doc="metric kind")
+    intervals: tuple[Interval, ...] = spec(doc="rows of the table", min_items=1)
+
+
+@dataclass(frozen=True, kw_only=True)
+class ArmTipError:
+    """Soft-arm tip error statistics (mm) per interval against the commanded tip target."""
+
+    kind: Literal["arm_tip_error"] = spec(doc="metric kind")
+    intervals: tuple[Interval, ...] = spec(doc="rows of the table", min_items=1)
+
+
+Metric = Union[PoseErrorTable, ArmTipError]
+
+
+@dataclass(frozen=True, kw_only=True)
+class Mission:
+    """An AeRSoM twin mission: robot, scene, disturbances, an ordered list of phases, metrics."""
+
+    mission: str = spec(doc="mission name (file-name safe)", pattern=r"[A-Za-z0-9_\-]+")
+    description: str = spec(doc="free text", default="")
+    seed: int = spec(doc="seed of every random draw (overridden by --seed)", default=0, minimum=0, maximum=2**32 - 1)
+    robot: Robot = spec(doc="robot configuration", default=Robot())
+    scene: Scene = spec(doc="scene", default=Scene())
+    disturbances: tuple[Disturbance, ...] = spec(doc="timed disturbances", default=())
+    phases: tuple[Phase, ...] = spec(doc="executed in order; the mission completes when the last succeeds", min_items=1)
+    metrics: tuple[Metric, ...] = spec(doc="metrics computed from the recorded data", default=())
+
+
+# ----------------------------------------------------------------------------- loading
+
+
+@dataclass(frozen=True, kw_only=True)
+class LoadedMission:
+    """A validated mission with where it came from. ``text``: the YAML as read; ``base_dir``:
+    folder scene files are resolved against."""
+
+    mission: Mission
+    path: str
+    text: str
+    base_dir: str
+
+    def resolve(self, rel: str) -> Path:
+        return (Path(self.base_dir) / rel).resolve()
+
+
+def _strict_loader():
+    import yaml
+
+    class StrictLoader(yaml.SafeLoader):
+        pass
+
+    def construct_mapping(loader, node, deep=False):
+        seen = {}
+        for key_node, _ in node.value:
+            key = loader.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r} (first at line {seen[key] + 1})", key_node.start_mark)
+            seen[key] = key_node.start_mark.line
+        return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
+
+    StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, construct_mapping)
+    return StrictLoader
+
+
+def _semantic_errors(m: Mission, file: str, base_dir: Path) -> list[str]:
+    from aersom_twin.arm import inverse_kinematics, lengths_admissible
+
+    errs: list[str] = []
+    stand = m.robot.mount == "stand"
+    for i, ph in enumerate(m.phases):
+        p = f"phases[{i}]"
+        if stand and ph.type in FLYING_PHASES:
+            errs.append(f"{file}: {p}.type: {ph.type!r} needs robot.mount 'flying' (the vehicle is on the test stand)")
+        if isinstance(ph, ArmTarget):
+            if m.robot.arm != "soft":
+                errs.append(f"{file}: {p}.type: 'arm_target' needs robot.arm 'soft'")
+            lengths = inverse_kinematics(np.asarray(ph.tip_m))
+            if not (np.all(np.isfinite(lengths)) and lengths_admissible(lengths, tol_m=1e-6)):
+                lo = SOFT_ARM.chamber_length_min_m * 1000
+                hi = SOFT_ARM.chamber_length_max_m * 1000
+                errs.append(
+                    f"{file}: {p}.tip_m: {list(ph.tip_m)} is outside the arm workspace (chamber lengths "
+                    f"{np.round(lengths * 1000, 1).tolist()} mm, allowed [{lo:g}, {hi:g}] mm each; "
+                    f"bounding box {WS_LOWER_M} .. {WS_UPPER_M} m)")
+        if isinstance(ph, Gripper) and m.robot.end_effector != "gripper":
+            errs.append(f"{file}: {p}.type: 'gripper' needs robot.end_effector 'gripper'")
+        if isinstance(ph, Screw) and m.robot.end_effector != "bolt_installer":
+            errs.append(f"{file}: {p}.type: 'screw' needs robot.end_effector 'bolt_installer'")
+        if isinstance(ph, (Jam, Unjam)) and m.robot.layer == "none":
+            errs.append(f"{file}: {p}.type: {ph.type!r} needs a stiffening layer (robot.layer is 'none')")
+        if isinstance(ph, Approach) and np.linalg.norm(ph.target.normal) < 1e-6:
+            errs.append(f"{file}: {p}.target.normal: must not be the zero vector")
+        if isinstance(ph, (HoldContact, Insert)) and not any(isinstance(q, Approach) for q in m.phases[:i]):
+            errs.append(f"{file}: {p}.type: {ph.type!r} needs an earlier 'approach' phase (its contact target)")
+    for i, d in enumerate(m.disturbances):
+        p = f"disturbances[{i}]"
+        if stand:
+            errs.append(f"{file}: {p}.kind: disturbances on the vehicle need robot.mount 'flying'")
+        if isinstance(d, RandomPulls):
+            for key, (a, b) in (("window_s", d.window_s), ("force_n", d.force_n), ("duration_s", d.duration_s)):
+                if b < a:
+                    errs.append(f"{file}: {p}.{key}: [{a:g}, {b:g}] must be [min, max] with min <= max")
+            if d.window_s[1] - d.window_s[0] < d.duration_s[1]:
+                errs.append(f"{file}: {p}.window_s: window shorter than the longest pull ({d.duration_s[1]:g} s)")
+    for key in ("cloud", "surface"):
+        rel = getattr(m.scene, key)
+        if rel is not None and not (base_dir / rel).is_file():
+            errs.append(f"{file}: scene.{key}: file {rel!r} not found (looked in {base_dir})")
+    names = [o.name for o in m.scene.objects]
+    for i, o in enumerate(m.scene.objects):
+        if names.index(o.name) != i:
+            errs.append(f"{file}: scene.objects[{i}].name: {o.name!r} is used twice")
+    for j, met in enumerate(m.metrics):
+        for k, iv in enumerate(met.intervals):
+            if iv.end_s <= iv.start_s:
+                errs.append(f"{file}: metrics[{j}].intervals[{k}].end_s: {iv.end_s:g} must be > start_s {iv.start_s:g}")
+    return errs
+
+
+def load_mission_text(text: str, file: str = "<string>", base_dir: str | Path = ".") -> LoadedMission:
+    """Parse and check YAML text; raises MissionError naming ``file`` and the key path."""
+    import yaml
+
+    try:
+        data = yaml.load(text, Loader=_strict_loader())  # noqa: S506 - a SafeLoader subclass
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark is not None else "<yaml>"
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise MissionError([f"{file}: {where}: invalid YAML: {problem}"]) from None
+    if data is None:
+        raise MissionError([f"{file}: <top>: empty file (a mission needs at least 'mission' and 'phases')"])
+    m = parse(data, Mission, file)
+    errs = _semantic_errors(m, file, Path(base_dir))
+    if errs:
+        raise MissionError(errs)
+    return LoadedMission(mission=m, path=file, text=text, base_dir=str(Path(base_dir).resolve()))
+
+
+def load_mission(path: str | Path) -> LoadedMission:
+    """Read and validate a mission file (nothing is simulated here)."""
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except OSError as exc:
+        raise MissionError([f"{path}: cannot read the mission file: {exc.strerror or exc}"]) from None
+    return load_mission_text(text, str(path), p.parent)
+
+
+def mission_json_schema() -> dict:
+    """JSON Schema (draft 2020-12) of mission files, from the dataclasses above."""
+    return json_schema(Mission, title="AeRSoM twin mission", schema_id=SCHEMA_ID)
+
+
+def phase_label(ph: Phase, index: int) -> str:
+    return ph.name or f"{ph.type}"
+
+
+
+__all__ = [
+    "Approach", "ArmTarget", "ArmTipError", "ContactTarget", "Disturbance", "GoTo", "Gripper", "Gust",
+    "HoldContact", "Hover", "Insert", "Interval", "Jam", "Land", "LoadedMission", "Metric", "Mission",
+    "MissionError", "Phase", "PoseErrorTable", "Pull", "RandomPulls", "Release", "Return", "Robot", "Rotate",
+    "Scene", "SceneObject", "Screw", "StartState", "TakeOff", "Unjam", "load_mission", "load_mission_text",
+    "mission_json_schema", "phase_label",
+]

@@ -1,0 +1,473 @@
+"""The mission runner: builds the Twin for a validated mission, attaches the flight and arm
+controllers, schedules disturbances, executes the phases tick by tick (5 ms, the flight
+controller's period), builds the recorded rows and hands them to sinks (the MCAP recorder, the
+dashboard), and computes the metrics from those same rows.
+
+``MissionRunner`` is usable blocking (``run()``) or driven step by step from a UI
+(``start() / step() / pause() / resume() / abort()``, ``status``, ``progress``,
+``current_phase``, ``state``, listeners). Imports numpy, sim, control, interfaces and the rest of
+mission; never recording (sinks are passed in).
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Protocol
+
+import numpy as np
+
+from aersom_twin.interfaces import ExternalForce, FlightReference, TwinState
+from aersom_twin.mission import format as F
+from aersom_twin.mission import rows as R
+from aersom_twin.mission.phases import OK, Ctx, executor
+
+TICK_S = 1.0 / R.STATE_HZ
+ARM_EVERY = int(round(R.STATE_HZ / R.ARM_HZ))
+MAX_SPEED_M_S = 30.0  # runaway: no real flight of this robot comes near it
+MAX_RATE_RAD_S = 60.0
+
+EE_TO_SIM = {"gripper": "gripper", "camera_probe": "camera", "bolt_installer": "bolt", "none": "none"}
+
+
+class RunSink(Protocol):
+    """Receives a run as it happens (``McapRecorder`` is one)."""
+
+    def on_start(self, run: "MissionRunner") -> None: ...
+    def on_record(self, topic: str, t_s: float, row: dict) -> None: ...
+    def on_poses(self, t_s: float, poses: list[tuple[str, np.ndarray, np.ndarray]]) -> None: ...
+    def on_tick(self, t_s: float) -> None: ...
+    def on_finish(self, run: "MissionRunner", result: "RunResult") -> None: ...
+
+
+@dataclass(frozen=True, kw_only=True)
+class RunResult:
+    """The JSON report of ``aersom-twin run`` (``as_json``)."""
+
+    mission: str
+    status: str  # completed | failed | aborted
+    reason: str
+    sim_time_s: float
+    wall_time_s: float
+    seed: int
+    metrics: dict
+    recording: str | None = None
+
+    @property
+    def realtime_factor(self) -> float:
+        return self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else 0.0
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "completed"
+
+    def as_json(self) -> dict:
+        return {"mission": self.mission, "status": self.status, "reason": self.reason,
+                "sim_time_s": self.sim_time_s, "wall_time_s": self.wall_time_s,
+                "realtime_factor": self.realtime_factor, "recording": self.recording, "metrics": self.metrics,
+                "seed": self.seed}
+
+
+def expand_disturbances(m: F.Mission, seed: int) -> list[tuple[str, ExternalForce]]:
+    """The mission's disturbances as (label, ExternalForce); random pulls are drawn here from the
+    seed (stream [seed, 1], apart from the twin's own streams)."""
+    rng = np.random.default_rng([seed, 1])
+    out: list[tuple[str, ExternalForce]] = []
+    for i, d in enumerate(m.disturbances):
+        if isinstance(d, F.Pull):
+            out.append((f"pull {i}", ExternalForce(force_I_n=np.array(d.force_n, float), point_B_m=np.array(d.point_m, float),
+                                                  start_s=d.start_s, duration_s=d.duration_s, ramp_s=d.ramp_s)))
+        elif isinstance(d, F.Gust):
+            out.append((f"gust {i}", ExternalForce(force_I_n=np.array(d.force_n, float), point_B_m=np.zeros(3),
+                                                  start_s=d.start_s, duration_s=d.duration_s, ramp_s=d.duration_s / 2)))
+        else:  # random pulls: one per equal slot of the window, so they never overlap
+            a, b = d.window_s
+            slot = (b - a) / d.count
+            for k in range(d.count):
+                dur = float(rng.uniform(*d.duration_s))
+                dur = min(dur, slot)
+                start = a + k * slot + float(rng.uniform(0.0, slot - dur))
+                mag = float(rng.uniform(*d.force_n))
+                if d.direction == "horizontal":
+                    ang = float(rng.uniform(0.0, 2 * math.pi))
+                    u = np.array([math.cos(ang), math.sin(ang), 0.0])
+                else:
+                    u = rng.standard_normal(3)
+                    u /= np.linalg.norm(u)
+                out.append((f"random pull {i}.{k}", ExternalForce(force_I_n=mag * u, point_B_m=np.array(d.point_m, float),
+                                                                 start_s=start, duration_s=dur, ramp_s=min(d.ramp_s, dur / 2))))
+    return out
+
+
+def _scene_objects(m: F.Mission) -> tuple:
+    from aersom_twin.geometry import matrix_from_rpy, quat_from_matrix
+    from aersom_twin.sim import SceneBox, SceneMesh
+
+    out = []
+    for o in m.scene.objects:
+        q = tuple(float(x) for x in quat_from_matrix(matrix_from_rpy(*np.radians(o.rpy_deg))))
+        if o.shape == "box":
+            out.append(SceneBox(name=o.name, half_size_m=tuple(s / 2 for s in o.size_m), p_I_m=o.position_m,
+                                quat_wxyz=q, rgba=o.rgba))
+        else:
+            import trimesh
+
+            if o.shape == "sphere":
+                mesh = trimesh.creation.icosphere(subdivisions=2, radius=0.5)
+            else:
+                mesh = trimesh.creation.cylinder(radius=0.5, height=1.0, sections=24)
+            mesh.apply_scale(o.size_m)
+            out.append(SceneMesh(name=o.name, vertices_m=tuple(map(tuple, mesh.vertices.tolist())),
+                                 faces=tuple(map(tuple, mesh.faces.tolist())), p_I_m=o.position_m, quat_wxyz=q, rgba=o.rgba))
+    return tuple(out)
+
+
+def _default_flight():
+    from aersom_twin.control.flight import FlightController
+
+    return FlightController()
+
+
+def _default_arm(seed: int):
+    from aersom_twin.control.arm import ArmController, ArmControllerConfig
+
+    # PID on the chamber lengths (the ablation baseline of fig_Exp2_1): the EUPI-feedforward modes need
+    # hysteresis models identified on the twin first (experiments.hysteresis), too slow for every run.
+    return ArmController(ArmControllerConfig(mode="pid"), rng=np.random.default_rng([seed, 2]))
+
+
+class MissionRunner:
+    """Runs one mission on a fresh Twin. ``sinks`` get every recorded row (see ``RunSink``);
+    ``listeners`` are called with the runner after every tick (keep them cheap) — or poll
+    ``state``/``progress``/``current_phase`` from another thread. ``flight_factory()`` /
+    ``arm_factory(seed)`` override the controllers (default: control.flight / control.arm)."""
+
+    def __init__(self, loaded: F.LoadedMission, *, seed: int | None = None, sinks: tuple = (), realtime: bool = False,
+                 flight_factory: Callable[[], Any] | None = None, arm_factory: Callable[[int], Any] | None = None,
+                 listeners: tuple = ()):
+        self.loaded = loaded
+        self.mission = loaded.mission
+        self.seed = int(self.mission.seed if seed is None else seed)
+        self.sinks = list(sinks)
+        self.listeners = list(listeners)
+        self.realtime = bool(realtime)
+        self._flight_factory = flight_factory or _default_flight
+        self._arm_factory = arm_factory or _default_arm
+        self.status = "idle"  # idle | running | paused | completed | failed | aborted
+        self.reason = ""
+        self.result: RunResult | None = None
+        self.rows: dict[str, list[dict]] = {t: [] for t in R.SCHEMAS if t != "/metrics"}
+        self.twin = None
+        self.state: TwinState | None = None
+        self.start_ns = 0
+        self._lock = threading.RLock()
+        self._abort_reason: str | None = None
+        self._phase_i = -1
+        self._phase = None
+        self._tick = 0
+        self._wall0 = 0.0
+        self._wall_paused = 0.0
+        self._pending_dist: list[tuple[str, ExternalForce]] = []
+        self.memory: dict = {}
+        self._started_sinks: list = []
+
+    # ------------------------------------------------------------------ queries
+    @property
+    def t_s(self) -> float:
+        return self._tick * TICK_S
+
+    @property
+    def finished(self) -> bool:
+        return self.status in ("completed", "failed", "aborted")
+
+    @property
+    def current_phase(self) -> tuple[int, str]:
+        """(index, label) of the running phase; (-1, "") before start."""
+        if 0 <= self._phase_i < len(self.mission.phases):
+            return self._phase_i, F.phase_label(self.mission.phases[self._phase_i], self._phase_i)
+        return self._phase_i, ""
+
+    @property
+    def progress(self) -> float:
+        """0..1: finished phases plus the running one's elapsed share of its expected length."""
+        n = len(self.mission.phases)
+        if self.finished:
+            return 1.0 if self.status == "completed" else min(max(self._phase_i, 0) / n, 1.0)
+        if self._phase is None:
+            return 0.0
+        frac = min((self.t_s - self._phase_t0) / max(self._phase.expected_s(), 1e-6), 0.99)
+        return (self._phase_i + frac) / n
+
+    def model_xml(self) -> str:
+        fn = getattr(self.twin, "model_xml", None)
+        return fn() if callable(fn) else ""
+
+    def body_meshes(self) -> list[tuple[str, str, np.ndarray, np.ndarray, tuple]]:
+        """(body, geom, vertices (N, 3) in the body frame, faces (M, 3), rgba) of every drawn geom
+        (robot and scene objects; the floor is left out)."""
+        out = []
+        for body, geoms in self.twin.body_meshes().items():
+            for g in geoms:
+                out.append((body, g.name, np.asarray(g.vertices_m), np.asarray(g.faces),
+                            tuple(float(c) for c in g.rgba)))
+        return out
+
+    def contact_targets(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        out = []
+        for ph in self.mission.phases:
+            if isinstance(ph, F.Approach):
+                n = np.asarray(ph.target.normal, float)
+                out.append((np.asarray(ph.target.point_m, float), n / np.linalg.norm(n)))
+        return out
+
+    def scene_cloud(self) -> np.ndarray | None:
+        """(N, 3) points of the scene cloud file (.npy, .xyz/.txt/.csv, or what perception reads)."""
+        rel = self.mission.scene.cloud
+        if rel is None:
+            return None
+        path = self.loaded.resolve(rel)
+        suffix = path.suffix.lower()
+        if suffix == ".npy":
+            pts = np.load(path)
+        elif suffix in (".xyz", ".txt", ".csv"):
+            pts = np.loadtxt(path, delimiter="," if suffix == ".csv" else None)
+        else:
+            from aersom_twin import perception
+
+            pts = np.asarray(perception.load_cloud(path))  # type: ignore[attr-defined]
+        return np.asarray(pts, float)[:, :3]
+
+    # ------------------------------------------------------------------ control
+    def start(self) -> None:
+        from aersom_twin.sim import ModelConfig, Twin, TwinConfig
+
+        with self._lock:
+            if self.status != "idle":
+                raise RuntimeError(f"runner already {self.status}")
+            m = self.mission
+            rb = m.robot
+            flying = rb.mount == "flying"
+            cfg = TwinConfig(
+                model=ModelConfig(end_effector=EE_TO_SIM[rb.end_effector], arm_type=rb.arm,
+                                  physics_rate_hz=rb.physics_rate_hz, scene=_scene_objects(m)),
+                stiffening_layer=rb.layer != "none", on_stand=not flying,
+                p_IB0_m=tuple(rb.start.position_m), yaw0_rad=math.radians(rb.start.yaw_deg),
+                eta0_rad=math.radians(rb.start.eta_deg),
+            )
+            self.twin = twin = Twin(cfg)
+            self.flying = flying
+            hover = twin.hover_rotor_speeds() if flying else None
+            twin.reset(self.seed, jammed=rb.layer == "jammed", rotor_speed_rad_s=hover)
+            twin.set_command(eta_target_rad=math.radians(rb.start.eta_deg))
+            flight = self._flight_factory() if flying else None
+            arm = self._arm_factory(self.seed) if rb.arm == "soft" else None
+            twin.set_loops(flight=flight, arm=arm)
+            self.flight = flight
+            self._pending_dist = sorted(expand_disturbances(m, self.seed), key=lambda d: d[1].start_s)
+            for _, d in self._pending_dist:
+                twin.add_disturbance(d)
+            self.home_m = np.asarray(rb.start.position_m, float)
+            self.reference: FlightReference | None = twin.flight_reference if flying else None
+            self.state = twin.state()
+            self.start_ns = time.time_ns()
+            self._wall0 = time.perf_counter()
+            self.status = "running"
+            for s in self.sinks:
+                s.on_start(self)
+                self._started_sinks.append(s)
+            self._record(self.state, twin.sensors())
+            self._enter(0)
+
+    def _set_reference(self, ref: FlightReference) -> None:
+        if self.flying:
+            self.reference = ref
+            self.twin.set_flight_reference(ref)
+
+    def _ctx(self, sensors) -> Ctx:
+        return Ctx(twin=self.twin, state=self.state, sensors=sensors, t_s=self.t_s, t0_s=self._phase_t0,
+                   reference=self.reference, set_reference=self._set_reference, home_m=self.home_m,
+                   flying=self.flying, memory=self.memory)
+
+    def _event(self, kind: str, detail: str = "") -> None:
+        i, label = self.current_phase
+        row = R.event_row(self.t_s, kind, i, label, detail)
+        self.rows["/events"].append(row)
+        for s in self._started_sinks:
+            s.on_record("/events", self.t_s, row)
+
+    def _enter(self, i: int) -> None:
+        self._phase_i = i
+        self._phase_t0 = self.t_s
+        self._phase = executor(self.mission.phases[i])
+        self._event("phase_start")
+        self._phase.enter(self._ctx(self.twin.sensors()))
+
+    def pause(self) -> None:
+        with self._lock:
+            if self.status == "running":
+                self.status = "paused"
+                self._pause_t = time.perf_counter()
+
+    def resume(self) -> None:
+        with self._lock:
+            if self.status == "paused":
+                self._wall_paused += time.perf_counter() - self._pause_t
+                self.status = "running"
+
+    def abort(self, reason: str = "by the user") -> None:
+        """Ask the run to stop; it finishes (aborted) at the next tick (or now if paused/idle)."""
+        self._abort_reason = reason
+        with self._lock:
+            if self.status in ("paused", "idle") and self.twin is not None:
+                self._finish("aborted", reason)
+
+    def step(self, n_ticks: int = 1) -> bool:
+        """Advance up to ``n_ticks`` 5 ms ticks; returns False once the run has finished."""
+        with self._lock:
+            for _ in range(n_ticks):
+                if self.status != "running":
+                    return not self.finished
+                if self._abort_reason is not None:
+                    self._finish("aborted", self._abort_reason)
+                    return False
+                self._one_tick()
+            return not self.finished
+
+    def _one_tick(self) -> None:
+        from aersom_twin.sim import SimulationError
+
+        twin = self.twin
+        try:
+            state = twin.step(TICK_S)
+        except SimulationError as exc:
+            self._tick += 1
+            self._finish("aborted", f"simulation diverged: {exc}")
+            return
+        self._tick += 1
+        self.state = state
+        sensors = twin.sensors()
+        v = state.vehicle
+        if not (np.all(np.isfinite(v.p_IB)) and np.all(np.isfinite(v.v_IB))):
+            self._finish("aborted", f"simulation diverged: non-finite vehicle state at t = {self.t_s:.3f} s")
+            return
+        speed, rate = float(np.linalg.norm(v.v_IB)), float(np.linalg.norm(v.omega_B))
+        if speed > MAX_SPEED_M_S or rate > MAX_RATE_RAD_S:
+            self._finish("aborted", f"simulation diverged: runaway speed {speed:.1f} m/s, body rate {rate:.1f} rad/s "
+                                    f"at t = {self.t_s:.3f} s")
+            return
+        while self._pending_dist and self._pending_dist[0][1].start_s <= self.t_s + 1e-9:
+            label, d = self._pending_dist.pop(0)
+            self._event("disturbance", f"{label}: {np.round(d.force_I_n, 3).tolist()} N for {d.duration_s:.3f} s")
+        self._record(state, sensors)
+        res = self._phase.tick(self._ctx(sensors))
+        if res is None and self.t_s - self._phase_t0 >= self._phase.timeout_s - 1e-9:
+            spec = self.mission.phases[self._phase_i]
+            res = f"timed out after {spec.timeout_s:g} s"
+        if res is None:
+            pass
+        elif res == OK:
+            self._event("phase_end", "ok")
+            if self._phase_i + 1 < len(self.mission.phases):
+                self._enter(self._phase_i + 1)
+            else:
+                self._finish("completed", "")
+                return
+        else:
+            i, label = self.current_phase
+            self._event("phase_end", res)
+            self._finish("failed", f"phase {i} ({label}): {res}")
+            return
+        for s in self.sinks:
+            s.on_tick(self.t_s)
+        for cb in self.listeners:
+            cb(self)
+
+    def _record(self, state: TwinState, sensors) -> None:
+        t = self.t_s
+        twin = self.twin
+        diag = getattr(self.flight, "last", None) if self.flight is not None else None
+        out = [
+            ("/state", R.state_row(state)),
+            ("/command", R.command_row(t, max(self._phase_i, 0), self.reference, twin.command,
+                                       getattr(twin, "arm_target_S0_m", None) if self.mission.robot.arm == "soft" else None)),
+            ("/estimate", R.estimate_row(t, sensors, None if diag is None else diag.wrench_e_hat_B)),
+        ]
+        if self._tick % ARM_EVERY == 0:
+            out.append(("/arm", R.arm_row(t, sensors, state,
+                                          getattr(twin, "arm_target_S0_m", None) if self.mission.robot.arm == "soft" else None)))
+        for topic, row in out:
+            self.rows[topic].append(row)
+        if self.sinks:
+            for s in self.sinks:
+                for topic, row in out:
+                    s.on_record(topic, t, row)
+            if self._tick % R.TF_EVERY == 0:
+                poses = [(name, p, q) for name, (p, q) in twin.body_poses().items()]
+                for s in self.sinks:
+                    s.on_poses(t, poses)
+
+    def _finish(self, status: str, reason: str) -> None:
+        if self.finished:
+            return
+        from aersom_twin.mission.metrics import compute_metrics
+
+        self.status, self.reason = status, reason
+        self._event("status", f"{status}: {reason}" if reason else status)
+        try:
+            metrics = compute_metrics(self.mission, self.rows)
+        except Exception as exc:  # noqa: BLE001 - a metric bug must not lose the recording
+            metrics = {"error": f"{type(exc).__name__}: {exc}"}
+        wall = time.perf_counter() - self._wall0 - self._wall_paused
+        row = {"t_s": self.t_s, "status": status, "reason": reason, "metrics": metrics}
+        self.result = RunResult(mission=self.mission.mission, status=status, reason=reason, sim_time_s=self.t_s,
+                                wall_time_s=wall, seed=self.seed, metrics=metrics,
+                                recording=next((str(s.path) for s in self.sinks if getattr(s, "path", None)), None))
+        for s in self._started_sinks:
+            try:
+                s.on_record("/metrics", self.t_s, row)
+            finally:
+                s.on_finish(self, self.result)
+
+    # ------------------------------------------------------------------ blocking use
+    def run(self, *, progress: Callable[["MissionRunner"], None] | None = None, progress_every_s: float = 0.25) -> RunResult:
+        """Start (if needed) and run to the end. Ctrl-C / SIGTERM (as KeyboardInterrupt or
+        ``Interrupted``) abort the run; any other exception aborts it and is re-raised. The sinks
+        are finished in every case."""
+        try:
+            if self.status == "idle":
+                self.start()
+            last = time.perf_counter()
+            while not self.finished:
+                if self.status == "paused":
+                    time.sleep(0.01)
+                    continue
+                self.step(10 if not self.realtime else 1)
+                now = time.perf_counter()
+                if self.realtime:
+                    ahead = self.t_s - (now - self._wall0 - self._wall_paused)
+                    if ahead > 0:
+                        time.sleep(ahead)
+                if progress is not None and now - last >= progress_every_s:
+                    last = now
+                    progress(self)
+        except (KeyboardInterrupt, Interrupted) as exc:
+            with self._lock:
+                self._finish("aborted", f"interrupted ({exc.args[0] if exc.args else 'SIGINT'})")
+        except BaseException as exc:
+            with self._lock:
+                if self.status != "idle" and not self.finished:
+                    self._finish("aborted", f"internal error: {type(exc).__name__}: {exc}")
+            raise
+        if progress is not None:
+            progress(self)
+        assert self.result is not None
+        return self.result
+
+
+class Interrupted(Exception):
+    """Raised by a signal handler (SIGTERM) to stop a blocking run cleanly."""
+
+
+__all__ = ["Interrupted", "MissionRunner", "RunResult", "RunSink", "TICK_S", "expand_disturbances"]

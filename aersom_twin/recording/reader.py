@@ -1,0 +1,224 @@
+"""Reading recordings: ``Recording.open(path)`` reads a finished MCAP through its index and falls
+back to a streaming read for an unfinished one (a killed run), keeping every complete chunk.
+``Recording`` gives the decoded rows per topic, the recorded state at any time (``state_at``,
+``body_poses_at``: the dashboard's scrubber), the mission, metadata and the recorded result.
+
+Imports mcap, numpy, interfaces, geometry and mission (format, rows) only.
+"""
+
+from __future__ import annotations
+
+import bisect
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from aersom_twin.geometry import matrix_from_quat
+from aersom_twin.interfaces import TwinState, VehiclePose
+
+
+@dataclass
+class Message:
+    topic: str
+    schema_name: str
+    schema: dict
+    log_time_ns: int
+    data: dict
+
+
+@dataclass
+class Recording:
+    """A decoded recording. ``finished``: the file has its summary (the run ended cleanly, also
+    on failure or interruption); False when read by the streaming fallback."""
+
+    path: str
+    finished: bool
+    messages: list[Message]
+    metadata: dict[str, dict[str, str]]
+    attachments: dict[str, bytes]
+    _by_topic: dict[str, list[Message]] = field(default_factory=dict, repr=False)
+    _times: dict[str, list[float]] = field(default_factory=dict, repr=False)
+
+    @classmethod
+    def open(cls, path: str | Path) -> "Recording":
+        path = str(path)
+        try:
+            rec = _read_indexed(path)
+        except Exception:  # noqa: BLE001 - any failure of the indexed read means: stream it
+            rec = _read_streaming(path)
+        rec._by_topic = {}
+        for m in rec.messages:
+            rec._by_topic.setdefault(m.topic, []).append(m)
+        rec._times = {t: [m.data.get("t_s", 0.0) for m in ms] for t, ms in rec._by_topic.items()}
+        return rec
+
+    # -- content -----------------------------------------------------------------------------
+
+    @property
+    def topics(self) -> list[str]:
+        return sorted(self._by_topic)
+
+    def rows(self, topic: str) -> list[dict]:
+        return [m.data for m in self._by_topic.get(topic, [])]
+
+    def topic_messages(self, topic: str) -> list[Message]:
+        return list(self._by_topic.get(topic, []))
+
+    @property
+    def mission_yaml(self) -> str:
+        return self.attachments.get("mission.yaml", b"").decode()
+
+    @property
+    def run_info(self) -> dict[str, str]:
+        return self.metadata.get("aersom.run", {})
+
+    @property
+    def mission_name(self) -> str:
+        return self.run_info.get("mission", Path(self.path).stem)
+
+    @property
+    def seed(self) -> int:
+        return int(self.run_info.get("seed", 0))
+
+    @property
+    def start_ns(self) -> int:
+        return int(self.run_info.get("start_ns", 0))
+
+    @property
+    def result(self) -> dict[str, Any]:
+        """The recorded outcome: status, reason, sim_time_s, metrics (from /metrics, else metadata)."""
+        ms = self.rows("/metrics")
+        if ms:
+            last = ms[-1]
+            return {"status": last["status"], "reason": last["reason"], "sim_time_s": last["t_s"],
+                    "metrics": last["metrics"]}
+        md = self.metadata.get("aersom.result")
+        if md:
+            return {"status": md["status"], "reason": md["reason"], "sim_time_s": float(md["sim_time_s"]),
+                    "metrics": json.loads(md["metrics"])}
+        return {"status": "unfinished", "reason": "the recording ends without a result (run killed?)",
+                "sim_time_s": self.duration_s, "metrics": {}}
+
+    @property
+    def duration_s(self) -> float:
+        t = self._times.get("/state")
+        return float(t[-1]) if t else 0.0
+
+    @property
+    def last_log_time_ns(self) -> int:
+        return max((m.log_time_ns for m in self.messages), default=0)
+
+    # -- the scrubber ------------------------------------------------------------------------
+
+    def row_at(self, topic: str, t_s: float) -> dict | None:
+        """The last ``topic`` row at or before ``t_s`` (the first one before the start)."""
+        times = self._times.get(topic)
+        if not times:
+            return None
+        i = bisect.bisect_right(times, t_s + 1e-12) - 1
+        return self._by_topic[topic][max(i, 0)].data
+
+    def state_at(self, t_s: float) -> TwinState | None:
+        """The recorded ground-truth TwinState at ``t_s`` (sample-and-hold at 200 Hz)."""
+        r = self.row_at("/state", t_s)
+        return None if r is None else state_from_row(r)
+
+    def body_poses_at(self, t_s: float) -> list[tuple[str, np.ndarray, np.ndarray]]:
+        """[(body, p_I (3,), quat_wxyz (4,))] from the /tf message at or before ``t_s``."""
+        msgs = self._by_topic.get("/tf")
+        if not msgs:
+            return []
+        t_ns = self.start_ns + int(round(t_s * 1e9))
+        times = [m.log_time_ns for m in msgs]
+        i = max(bisect.bisect_right(times, t_ns) - 1, 0)
+        out = []
+        for tf in msgs[i].data["transforms"]:
+            tr, q = tf["translation"], tf["rotation"]
+            out.append((tf["child_frame_id"], np.array([tr["x"], tr["y"], tr["z"]]),
+                        np.array([q["w"], q["x"], q["y"], q["z"]])))
+        return out
+
+    def columns(self, topic: str, key: str) -> np.ndarray:
+        """One key of every row of ``topic`` as an array (rows, ...)."""
+        return np.asarray([r[key] for r in self.rows(topic)], dtype=float)
+
+
+def state_from_row(r: dict) -> TwinState:
+    a = np.asarray
+    return TwinState(
+        t_s=r["t_s"],
+        vehicle=VehiclePose(p_IB=a(r["p_IB"]), R_IB=matrix_from_quat(a(r["q_IB"])), v_IB=a(r["v_IB"]),
+                            omega_B=a(r["omega_B"])),
+        rotor_speed_rad_s=a(r["rotor_speed_rad_s"]), eta_rad=r["eta_rad"], eta_rate_rad_s=r["eta_rate_rad_s"],
+        chamber_length_m=a(r["chamber_length_m"]), chamber_pressure_kpa=a(r["chamber_pressure_kpa"]),
+        arc=tuple(r["arc"]), p_IS1=a(r["p_IS1"]), R_IS1=matrix_from_quat(a(r["q_IS1"])), p_IE=a(r["p_IE"]),
+        R_IE=matrix_from_quat(a(r["q_IE"])), contact_force_I_n=a(r["contact_force_I_n"]),
+        external_wrench_B=a(r["external_wrench_B"]), jammed=r["jammed"], gripper_opening_m=r["gripper_opening_m"],
+        spindle_angle_rad=r["spindle_angle_rad"], on_stand=r["on_stand"],
+    )
+
+
+try:
+    import msgspec
+
+    _decode = msgspec.json.Decoder().decode
+except ImportError:  # pragma: no cover
+    _decode = json.loads
+
+
+def _read_indexed(path: str) -> Recording:
+    from mcap.reader import make_reader
+
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        if summary is None:
+            raise ValueError("no summary")
+        schemas = {sid: (s.name, json.loads(s.data)) for sid, s in summary.schemas.items()}
+        msgs = []
+        for schema, channel, message in reader.iter_messages(log_time_order=True):
+            name, sch = schemas[channel.schema_id]
+            msgs.append(Message(channel.topic, name, sch, message.log_time, _decode(message.data)))
+        metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+        attachments = {a.name: bytes(a.data) for a in reader.iter_attachments()}
+    return Recording(path=path, finished=True, messages=msgs, metadata=metadata, attachments=attachments)
+
+
+def _read_streaming(path: str) -> Recording:
+    """Every record up to the first damaged one (an unfinished file ends mid-chunk)."""
+    from mcap.records import Attachment, Channel, Footer, Message as McapMessage, Metadata, Schema
+    from mcap.stream_reader import StreamReader
+
+    schemas: dict[int, tuple[str, dict]] = {}
+    channels: dict[int, tuple[str, int]] = {}
+    msgs: list[Message] = []
+    metadata: dict[str, dict[str, str]] = {}
+    attachments: dict[str, bytes] = {}
+    finished = False
+    with open(path, "rb") as f:
+        try:
+            for rec in StreamReader(f, skip_magic=False).records:
+                if isinstance(rec, Schema):
+                    schemas[rec.id] = (rec.name, json.loads(rec.data) if rec.data else {})
+                elif isinstance(rec, Channel):
+                    channels[rec.id] = (rec.topic, rec.schema_id)
+                elif isinstance(rec, McapMessage):
+                    topic, sid = channels[rec.channel_id]
+                    name, sch = schemas.get(sid, ("", {}))
+                    msgs.append(Message(topic, name, sch, rec.log_time, _decode(rec.data)))
+                elif isinstance(rec, Metadata):
+                    metadata[rec.name] = dict(rec.metadata)
+                elif isinstance(rec, Attachment):
+                    attachments[rec.name] = bytes(rec.data)
+                elif isinstance(rec, Footer):
+                    finished = True
+        except Exception:  # noqa: BLE001 - the truncated tail of a killed run
+            pass
+    msgs.sort(key=lambda m: m.log_time_ns)  # stable: same order as the indexed read
+    return Recording(path=path, finished=finished, messages=msgs, metadata=metadata, attachments=attachments)
+
+
+__all__ = ["Message", "Recording", "state_from_row"]

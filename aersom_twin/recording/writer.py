@@ -1,0 +1,248 @@
+"""MCAP writing: ``RecordingWriter`` (channels, JSON messages, metadata, attachments, a chunk
+flushed about once a second of wall time, always finished) and ``McapRecorder``, the mission
+runner's sink that records a run as DESIGN.md specifies.
+
+Imports mcap, numpy, the mission rows/format and recording.foxglove; never mujoco (body meshes
+come through ``aersom_twin.sim.meshes`` only when a Twin is given).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+from mcap.writer import CompressionType, Writer
+
+from aersom_twin.recording import foxglove as fg
+
+PROFILE = ""  # plain MCAP with JSON channels: what Foxglove expects for JSON-encoded well-known schemas
+LIBRARY = "aersom-twin"
+try:  # msgspec: ~15x faster than json for float rows, same shortest round-trip float text
+    import msgspec
+
+    # (a non-finite float becomes null; the runner aborts a run before its state goes non-finite)
+    _dumps = msgspec.json.Encoder().encode
+except ImportError:  # pragma: no cover
+    _json_encode = json.JSONEncoder(separators=(",", ":"), allow_nan=False, ensure_ascii=False).encode
+
+    def _dumps(msg: dict) -> bytes:
+        return _json_encode(msg).encode()
+
+
+def recording_name(mission: str, when: datetime | None = None) -> str:
+    """``<UTC timestamp>_<mission>.mcap`` (sortable; milliseconds keep parallel runs apart)."""
+    when = when or datetime.now(timezone.utc)
+    stamp = when.strftime("%Y%m%dT%H%M%S") + f".{when.microsecond // 1000:03d}Z"
+    safe = re.sub(r"[^A-Za-z0-9_\-]", "_", mission)
+    return f"{stamp}_{safe}.mcap"
+
+
+class RecordingWriter:
+    """One MCAP file. ``start_ns``: Unix-epoch ns of sim time 0 (log time = start + sim time).
+
+    JSON channels carry a JSON Schema; ``flush_interval_s`` of wall time closes a chunk and
+    writes it out so that a killed process leaves everything up to about that long ago readable.
+    """
+
+    def __init__(self, path: str | Path, *, start_ns: int, flush_interval_s: float = 1.0,
+                 compression: str = "zstd", chunk_size: int = 4 * 1024 * 1024):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.start_ns = int(start_ns)
+        self._file = open(self.path, "wb")  # noqa: SIM115 - closed in finish()
+        comp = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}[compression]
+        self._w = Writer(self._file, chunk_size=chunk_size, compression=comp)
+        self._w.start(profile=PROFILE, library=LIBRARY)
+        self._channels: dict[str, int] = {}
+        self._flush_interval_s = flush_interval_s
+        self._last_flush = time.monotonic()
+        self.finished = False
+        self.n_messages = 0
+
+    def add_channel(self, topic: str, schema_name: str, schema: dict) -> int:
+        sid = self._w.register_schema(name=schema_name, encoding="jsonschema",
+                                      data=json.dumps(schema, separators=(",", ":")).encode())
+        cid = self._w.register_channel(topic=topic, message_encoding="json", schema_id=sid)
+        self._channels[topic] = cid
+        return cid
+
+    def log_time_ns(self, t_s: float) -> int:
+        return self.start_ns + int(round(t_s * 1e9))
+
+    def write(self, topic: str, t_s: float, msg: dict) -> None:
+        """Append one JSON message at sim time ``t_s``."""
+        ns = self.log_time_ns(t_s)
+        self._w.add_message(channel_id=self._channels[topic], log_time=ns, publish_time=ns, data=_dumps(msg))
+        self.n_messages += 1
+
+    def maybe_flush(self) -> None:
+        now = time.monotonic()
+        if now - self._last_flush >= self._flush_interval_s:
+            self._w.flush()
+            self._last_flush = now
+
+    def flush(self) -> None:
+        self._w.flush()
+        self._last_flush = time.monotonic()
+
+    def add_metadata(self, name: str, data: dict[str, str]) -> None:
+        self._w.add_metadata(name=name, data={k: str(v) for k, v in data.items()})
+
+    def add_attachment(self, name: str, media_type: str, data: bytes, t_s: float = 0.0) -> None:
+        ns = self.log_time_ns(t_s)
+        self._w.add_attachment(create_time=ns, log_time=ns, name=name, media_type=media_type, data=data)
+
+    def finish(self) -> None:
+        """Write the summary and close (idempotent)."""
+        if self.finished:
+            return
+        self.finished = True
+        try:
+            self._w.finish()
+        finally:
+            self._file.flush()
+            os.fsync(self._file.fileno())
+            self._file.close()
+
+
+def _params_json() -> str:
+    import dataclasses
+
+    from aersom_twin import params
+
+    out = {}
+    for name in params.__all__:
+        obj = getattr(params, name)
+        if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+            out[name] = dataclasses.asdict(obj)
+        elif isinstance(obj, (int, float, str, dict, tuple)):
+            out[name] = obj
+    return json.dumps(out, sort_keys=True)
+
+
+class McapRecorder:
+    """Mission-runner sink that writes one MCAP file per run (see DESIGN.md, MCAP recordings).
+
+    Channels: ``/tf`` foxglove.FrameTransforms (every body, ``rows.TF_EVERY`` ticks), ``/scene``
+    foxglove.SceneUpdate (robot geometry once, scene objects, contact targets), ``/cloud``
+    foxglove.PointCloud (scene cloud), ``/target`` foxglove.PoseInFrame (contact targets), and the
+    JSON channels of ``mission.rows.SCHEMAS``. Metadata ``aersom.run`` (mission, seed, start),
+    ``aersom.params``, ``aersom.result``; attachments: the mission YAML and the MuJoCo model.
+    """
+
+    def __init__(self, out_dir: str | Path = "recordings", *, path: str | Path | None = None,
+                 flush_interval_s: float = 1.0, compression: str = "zstd", index: bool = True):
+        self.out_dir = Path(out_dir)
+        self._path = Path(path) if path is not None else None
+        self._flush_interval_s = flush_interval_s
+        self._compression = compression
+        self._index = index
+        self.writer: RecordingWriter | None = None
+        self.path: Path | None = None
+
+    # -- sink protocol (aersom_twin.mission.runner.RunSink) --------------------------------------
+
+    def on_start(self, run) -> None:
+        from aersom_twin.mission.rows import SCHEMAS
+
+        lm = run.loaded
+        started = datetime.fromtimestamp(run.start_ns / 1e9, tz=timezone.utc)
+        self.path = self._path or self.out_dir / recording_name(lm.mission.mission, started)
+        w = self.writer = RecordingWriter(self.path, start_ns=run.start_ns, flush_interval_s=self._flush_interval_s,
+                                          compression=self._compression)
+        for name, topic in (("foxglove.FrameTransforms", "/tf"), ("foxglove.SceneUpdate", "/scene"),
+                            ("foxglove.PointCloud", "/cloud"), ("foxglove.PoseInFrame", "/target")):
+            w.add_channel(topic, name, fg.SCHEMAS[name])
+        for topic, (name, schema) in SCHEMAS.items():
+            w.add_channel(topic, name, schema)
+        w.add_metadata("aersom.run", {
+            "mission": lm.mission.mission, "mission_file": lm.path, "seed": run.seed,
+            "start_utc": started.isoformat(), "start_ns": run.start_ns, "realtime": run.realtime,
+            "format": "aersom-twin recording 1",
+        })
+        w.add_metadata("aersom.params", {"json": _params_json()})
+        w.add_attachment("mission.yaml", "application/yaml", lm.text.encode())
+        xml = run.model_xml()
+        if xml:
+            w.add_attachment("model.xml", "application/xml", xml.encode())
+        self._write_scene(run)
+        w.flush()  # the header, schemas and scene reach the disk at once
+
+    def _write_scene(self, run) -> None:
+        w = self.writer
+        assert w is not None
+        ns = w.log_time_ns(0.0)
+        entities = []
+        bodies = set()
+        for body, geom, verts, faces, rgba in run.body_meshes():
+            bodies.add(body)
+            entities.append(fg.mesh_entity(ns, f"{body}/{geom}", body, verts, faces, rgba))
+        for obj in run.loaded.mission.scene.objects:
+            if f"scene_{obj.name}" in bodies:
+                continue  # the twin built it: drawn with its geometry above
+            import numpy as np
+
+            from aersom_twin.geometry import matrix_from_rpy, quat_from_matrix
+
+            q = quat_from_matrix(matrix_from_rpy(*np.radians(obj.rpy_deg)))
+            entities.append(fg.primitive_entity(ns, f"scene/{obj.name}", obj.shape, obj.size_m, obj.position_m, q,
+                                                obj.rgba))
+        for i, (p, n) in enumerate(run.contact_targets()):
+            entities.append(fg.arrow_entity(ns, f"target/{i}", p, n, 0.1, (1.0, 0.3, 0.1, 1.0)))
+        w.write("/scene", 0.0, fg.scene_update(entities))
+        cloud = run.scene_cloud()
+        if cloud is not None:
+            w.write("/cloud", 0.0, fg.point_cloud(ns, cloud))
+        for p, n in run.contact_targets():
+            w.write("/target", 0.0, fg.pose_in_frame(ns, p, _quat_z_to(n)))
+
+    def on_record(self, topic: str, t_s: float, row: dict) -> None:
+        self.writer.write(topic, t_s, row)  # type: ignore[union-attr]
+
+    def on_poses(self, t_s: float, poses) -> None:
+        w = self.writer
+        w.write("/tf", t_s, fg.frame_transforms(w.log_time_ns(t_s), poses))  # type: ignore[union-attr]
+
+    def on_tick(self, t_s: float) -> None:
+        self.writer.maybe_flush()  # type: ignore[union-attr]
+
+    def on_finish(self, run, result) -> None:
+        w = self.writer
+        if w is None or w.finished:
+            return
+        try:
+            w.add_metadata("aersom.result", {
+                "status": result.status, "reason": result.reason, "sim_time_s": repr(result.sim_time_s),
+                "wall_time_s": repr(result.wall_time_s), "metrics": json.dumps(result.metrics, allow_nan=False),
+            })
+        finally:
+            w.finish()
+        if self._index:
+            from aersom_twin.recording.index import update_index
+
+            try:
+                update_index(self.path.parent, self.path)  # type: ignore[union-attr]
+            except OSError:
+                pass
+
+
+def _quat_z_to(n: Any):
+    """wxyz quaternion turning +z onto the unit vector ``n`` (a target pose's normal)."""
+    import numpy as np
+
+    d = np.asarray(n, dtype=float)
+    d = d / max(np.linalg.norm(d), 1e-12)
+    z = np.array([0.0, 0.0, 1.0])
+    c = float(np.dot(z, d))
+    if c < -1.0 + 1e-9:
+        return np.array([0.0, 1.0, 0.0, 0.0])
+    q = np.array([1.0 + c, *np.cross(z, d)])
+    return q / np.linalg.norm(q)
+
+
+__all__ = ["McapRecorder", "RecordingWriter", "recording_name"]
