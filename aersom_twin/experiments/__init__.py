@@ -13,6 +13,7 @@ from types import ModuleType
 
 EXPERIMENTS: dict[str, str] = {
     "workspace": "aersom_twin.experiments.workspace",
+    "robust-flight": "aersom_twin.experiments.robust_flight",
     "hysteresis": "aersom_twin.experiments.hysteresis",
 }
 

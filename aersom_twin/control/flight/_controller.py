@@ -43,7 +43,10 @@ class FlightControllerConfig:
     N m s/rad); ``ke_diag`` (6,) K_e (1/s). ``use_estimator`` False: W_e_hat is still computed
     (for plots) but not fed back. ``use_coupling_model`` False: W_m = 0 in the control law and in
     the estimator (the estimator then absorbs the coupling). ``wrench_source`` of the estimator:
-    "telemetry" (A Omega^2 of the ESC speeds) or "command" (the allocated wrench).
+    "command" (the allocated wrench, as on the paper's robot: actuator errors such as the thrust
+    lost to motor lag on a jittering command land in W_e_hat and are compensated) or "telemetry"
+    (A Omega^2 of the ESC speeds: a cleaner external-wrench estimate, but those actuator errors
+    are then left to the PD; on the twin with mocap noise this leaves a -0.3 cm height bias).
     ``eta_accel_filter_tau_s``: low pass on the differentiated encoder rate."""
 
     rate_hz: float = FLIGHT_CONTROL.rate_hz
@@ -54,7 +57,7 @@ class FlightControllerConfig:
     manipulator: ManipulatorParams = field(default=MANIPULATOR)
     use_estimator: bool = True
     use_coupling_model: bool = True
-    wrench_source: str = "telemetry"
+    wrench_source: str = "command"
     # assumed: 20 ms keeps the servo's 0.2 s acceleration ramp (params.MANIPULATOR) and removes
     # the encoder's step-to-step quantisation noise.
     eta_accel_filter_tau_s: float = 0.020

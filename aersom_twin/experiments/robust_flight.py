@@ -1,0 +1,351 @@
+"""Robust flight test (fig_Exp1, Table_Exp1) reproduced on the twin.
+
+Hover at a point from an initial offset; during [28, 47] s the rotary mechanism moves
+0 -> -45 deg -> 45 deg -> 0 (servo profile at 0.48 rad/s); during [50.6, 69] s a wire on the
+landing gear is pulled three times at random (seeded) so the vehicle rolls by about 10 deg;
+quiet until 77 s. The report is Table_Exp1 (max / mean / std of the absolute pose errors over
+the intervals I..V) beside the paper's, the same run without the estimator and without the
+coupling model (same seed, same pulls), and the estimator's peak force against the pull's.
+
+Pieces other tools reuse:
+  ``robust_flight_schedule(rng)``  the timeline (rotary targets, pulls) as plain data, for
+                                   missions/robust_flight.yaml;
+  ``table_exp1(t_s, e_p_I_m, e_rpy_rad)``  Table_Exp1 from recorded arrays (pure; replay);
+  ``fly(schedule, controller_config, seed)``  one run on the twin -> time series.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from aersom_twin.control.flight import FlightController, FlightControllerConfig
+from aersom_twin.experiments import render_rows
+from aersom_twin.geometry import rpy_from_matrix
+from aersom_twin.interfaces import ExternalForce, FlightReference
+from aersom_twin.params import MANIPULATOR, VEHICLE
+
+# Table_Exp1 of the paper (cm, deg), intervals of its note.
+INTERVALS_S: dict[str, tuple[float, float]] = {
+    "I": (0.0, 77.0),
+    "II": (0.0, 28.0),
+    "III": (28.0, 47.0),
+    "IV": (50.6, 69.0),
+    "V": (73.0, 77.0),
+}
+AXES = ("x_cm", "y_cm", "z_cm", "roll_deg", "pitch_deg", "yaw_deg")
+_PAPER_ROWS = {
+    "max": {
+        "I": (16.98, 30.43, 2.52, 9.44, 10.46, 3.17),
+        "II": (16.98, 10.12, 2.27, 4.16, 10.46, 2.24),
+        "III": (4.38, 9.65, 2.04, 4.30, 2.57, 3.17),
+        "IV": (12.75, 30.43, 2.52, 9.44, 5.47, 2.69),
+        "V": (1.84, 2.20, 0.49, 1.97, 1.04, 1.69),
+    },
+    "mean": {
+        "I": (2.77, 4.74, 0.48, 1.96, 1.51, 1.00),
+        "II": (2.67, 2.77, 0.60, 1.53, 1.99, 0.81),
+        "III": (1.51, 1.90, 0.45, 1.02, 0.80, 1.22),
+        "IV": (4.91, 12.12, 0.47, 4.15, 2.12, 1.18),
+        "V": (0.81, 1.08, 0.14, 1.25, 0.51, 0.90),
+    },
+    "std": {
+        "I": (2.75, 5.82, 0.48, 1.94, 1.92, 0.73),
+        "II": (2.81, 2.27, 0.57, 1.16, 2.64, 0.61),
+        "III": (1.10, 1.83, 0.40, 0.87, 0.61, 0.91),
+        "IV": (3.28, 7.45, 0.47, 2.45, 1.57, 0.72),
+        "V": (0.47, 0.57, 0.12, 0.35, 0.30, 0.43),
+    },
+}
+PAPER_TABLE_EXP1 = {
+    iv: {stat: dict(zip(AXES, _PAPER_ROWS[stat][iv])) for stat in ("max", "mean", "std")} for iv in INTERVALS_S
+}
+
+
+# ----------------------------------------------------------------------------- schedule
+@dataclass(frozen=True, kw_only=True)
+class RobustFlightScheduleConfig:
+    """Timeline knobs. Rotary targets (t_s, eta deg) follow fig_Exp1_Snapshot; the servo's own
+    profile (params.MANIPULATOR.profile_speed_rad_s) makes the motion. Pulls: ``n_pulls`` in
+    ``pull_window_s``, each in its own equal slot, start jittered by ``pull_start_jitter_s``,
+    lasting ``pull_duration_s``, magnitude ``pull_force_n`` (uniform ranges), pulled down and
+    inward (-y_I) at ``pull_elevation_deg`` below horizontal +- ``pull_direction_jitter_deg``."""
+
+    duration_s: float = 77.0  # Table_Exp1 interval I
+    hover_point_I_m: tuple[float, float, float] = (0.0, 0.0, 1.5)  # assumed: 1.5 m, clear of ground effect
+    # assumed: the paper's interval II maxima (16.98, 10.12, 2.27 cm) are the initial offset.
+    initial_offset_I_m: tuple[float, float, float] = (0.17, -0.10, 0.02)
+    rotary_targets_deg: tuple[tuple[float, float], ...] = ((28.0, -45.0), (32.5, 45.0), (40.5, 0.0))
+    n_pulls: int = 3
+    pull_window_s: tuple[float, float] = (50.6, 69.0)  # Table_Exp1 interval IV
+    pull_start_jitter_s: tuple[float, float] = (0.0, 1.5)
+    pull_duration_s: tuple[float, float] = (2.5, 3.5)  # assumed: a person's tug held a few seconds
+    pull_ramp_s: float = 0.3  # assumed: a hand pull ramps up in ~0.3 s
+    # assumed, calibrated: magnitude that rolls the twin by about 10 deg (Robust Flight Test)
+    pull_force_n: tuple[float, float] = (0.20, 0.28)
+    pull_elevation_deg: float = 60.0
+    pull_direction_jitter_deg: float = 10.0
+    attach_point_B_m: tuple[float, float, float] = VEHICLE.landing_gear_foot_B_m
+
+
+@dataclass(frozen=True, kw_only=True)
+class RobustFlightSchedule:
+    """The test as data: where to hover, where to start, rotary targets (t_s, eta_rad) and the
+    pulls (``ExternalForce`` on the vehicle, force in I at the landing-gear foot)."""
+
+    duration_s: float
+    hover_point_I_m: np.ndarray
+    start_point_I_m: np.ndarray
+    rotary_targets: tuple[tuple[float, float], ...]
+    pulls: tuple[ExternalForce, ...]
+    intervals_s: dict[str, tuple[float, float]] = field(default_factory=lambda: dict(INTERVALS_S))
+
+
+def robust_flight_schedule(
+    rng: np.random.Generator, config: RobustFlightScheduleConfig = RobustFlightScheduleConfig()
+) -> RobustFlightSchedule:
+    """Pure: the same generator state gives the same timeline."""
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError("rng must be a numpy.random.Generator")
+    c = config
+    t0, t1 = c.pull_window_s
+    if not (0 <= t0 < t1 <= c.duration_s) or c.n_pulls < 0:
+        raise ValueError(f"pull window {c.pull_window_s} must lie in [0, {c.duration_s}] s")
+    slot = (t1 - t0) / max(c.n_pulls, 1)
+    pulls = []
+    for i in range(c.n_pulls):
+        start = t0 + i * slot + rng.uniform(*c.pull_start_jitter_s)
+        dur = min(rng.uniform(*c.pull_duration_s), t0 + (i + 1) * slot - start)
+        mag = rng.uniform(*c.pull_force_n)
+        el = math.radians(c.pull_elevation_deg + rng.uniform(-1, 1) * c.pull_direction_jitter_deg)
+        az = math.radians(-90.0 + rng.uniform(-1, 1) * c.pull_direction_jitter_deg)  # toward -y_I
+        d = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), -math.sin(el)])
+        pulls.append(
+            ExternalForce(
+                force_I_n=mag * d, point_B_m=np.asarray(c.attach_point_B_m, float), start_s=float(start),
+                duration_s=float(dur), ramp_s=c.pull_ramp_s, body="vehicle",
+            )
+        )
+    hover = np.asarray(c.hover_point_I_m, float)
+    return RobustFlightSchedule(
+        duration_s=c.duration_s,
+        hover_point_I_m=hover,
+        start_point_I_m=hover + np.asarray(c.initial_offset_I_m, float),
+        rotary_targets=tuple((float(t), math.radians(a)) for t, a in c.rotary_targets_deg),
+        pulls=tuple(pulls),
+    )
+
+
+# ----------------------------------------------------------------------------- metrics
+def table_exp1(
+    t_s: np.ndarray, e_p_I_m: np.ndarray, e_rpy_rad: np.ndarray, intervals_s: dict[str, tuple[float, float]] = INTERVALS_S
+) -> dict:
+    """Table_Exp1 from recorded arrays: ``t_s`` (N,), position error (N, 3) m in I, attitude error
+    (N, 3) rad as roll/pitch/yaw of R_d^T R. Returns {interval: {max|mean|std: {axis: value}}} in
+    cm and deg (absolute errors; population std)."""
+    t = np.asarray(t_s, float)
+    E = np.column_stack([np.abs(np.asarray(e_p_I_m, float)) * 100.0, np.abs(np.degrees(np.asarray(e_rpy_rad, float)))])
+    if t.ndim != 1 or E.shape != (t.size, 6):
+        raise ValueError(f"need t (N,), e_p (N, 3), e_rpy (N, 3); got {t.shape}, {np.shape(e_p_I_m)}, {np.shape(e_rpy_rad)}")
+    out = {}
+    for name, (a, b) in intervals_s.items():
+        sel = (t >= a - 1e-9) & (t <= b + 1e-9)
+        if not sel.any():
+            raise ValueError(f"no samples in interval {name} [{a}, {b}] s")
+        X = E[sel]
+        out[name] = {
+            stat: {ax: round(float(v), 3) for ax, v in zip(AXES, fn(X, axis=0))}
+            for stat, fn in (("max", np.max), ("mean", np.mean), ("std", np.std))
+        }
+    return out
+
+
+# ----------------------------------------------------------------------------- one run
+def fly(schedule: RobustFlightSchedule, controller_config: FlightControllerConfig, seed: int, record_hz: float = 100.0) -> dict:
+    """Fly the schedule on the twin; returns time series (numpy arrays): ``t_s``, ``e_p_I_m``
+    (N, 3), ``e_rpy_rad`` (N, 3), ``eta_rad``, ``ext_wrench_B`` (N, 6) ground truth,
+    ``ctrl`` = the controller log (200 Hz: wrench_e_hat_B, e_p_B, ...), ``wall_s``, ``diverged``."""
+    from aersom_twin.sim import SimulationError, Twin, TwinConfig
+
+    cap = int(schedule.duration_s * controller_config.rate_hz) + 10
+    ctrl = FlightController(
+        FlightControllerConfig(**{**controller_config.__dict__, "log_capacity": cap})
+    )
+    twin = Twin(TwinConfig(p_IB0_m=tuple(schedule.start_point_I_m)))
+    twin.reset(seed)
+    hover = twin.hover_rotor_speeds()
+    twin.reset(seed, rotor_speed_rad_s=hover)
+    twin.set_loops(flight=ctrl)
+    ref = FlightReference(p_IB_d=schedule.hover_point_I_m.copy())
+    twin.set_flight_reference(ref)
+    for pull in schedule.pulls:
+        twin.add_disturbance(pull)
+    targets = list(schedule.rotary_targets)
+    dt_rec = 1.0 / record_hz
+    n = int(round(schedule.duration_s * record_hz))
+    t = np.zeros(n + 1)
+    e_p = np.zeros((n + 1, 3))
+    e_rpy = np.zeros((n + 1, 3))
+    eta = np.zeros(n + 1)
+    W_ext = np.zeros((n + 1, 6))
+    R_d_T = ref.R_IB_d.T
+    diverged = None
+    t_wall = time.perf_counter()
+    k_done = 0
+    for k in range(n + 1):
+        if k:
+            while targets and targets[0][0] <= twin.time_s + 1e-9:
+                twin.set_command(eta_target_rad=targets.pop(0)[1])
+            try:
+                twin.step(dt_rec)
+            except SimulationError as exc:
+                diverged = str(exc)
+                break
+        st = twin.state()
+        t[k] = st.t_s
+        e_p[k] = st.vehicle.p_IB - ref.p_IB_d
+        e_rpy[k] = rpy_from_matrix(R_d_T @ st.vehicle.R_IB)
+        eta[k] = st.eta_rad
+        W_ext[k] = st.external_wrench_B
+        k_done = k + 1
+        if np.linalg.norm(e_p[k]) > 5.0:
+            diverged = f"vehicle left the test volume at t = {t[k]:.2f} s"
+            break
+    wall = time.perf_counter() - t_wall
+    sl = slice(0, k_done)
+    return {
+        "t_s": t[sl], "e_p_I_m": e_p[sl], "e_rpy_rad": e_rpy[sl], "eta_rad": eta[sl], "ext_wrench_B": W_ext[sl],
+        "ctrl": ctrl.log.arrays(), "wall_s": wall, "sim_s": float(t[k_done - 1]), "diverged": diverged,
+    }
+
+
+def _estimator_figures(run: dict, interval: tuple[float, float]) -> dict:
+    """Peak applied pull force (ground truth) and peak estimated external force in ``interval``."""
+    a, b = interval
+    t = run["t_s"]
+    sel = (t >= a) & (t <= b)
+    applied = float(np.max(np.linalg.norm(run["ext_wrench_B"][sel, :3], axis=1))) if sel.any() else 0.0
+    c = run["ctrl"]
+    tc = c["t_s"]
+    selc = (tc >= a) & (tc <= b)
+    F_hat = c["wrench_e_hat_B"][:, :3]
+    # the raw estimate carries the mocap-rate velocity noise times K_e m (~0.5 N rms); a centred
+    # 1 s moving average (the estimator's own bandwidth is 1.2 rad/s) shows the force it tracks
+    k = max(1, int(round(1.0 / np.median(np.diff(tc))))) if tc.size > 1 else 1
+    F_s = np.column_stack([np.convolve(F_hat[:, i], np.ones(k) / k, mode="same") for i in range(3)])
+    est = float(np.max(np.linalg.norm(F_s[selc], axis=1))) if selc.any() else 0.0
+    raw = float(np.max(np.linalg.norm(F_hat[selc], axis=1))) if selc.any() else 0.0
+    # estimator bias before the pulls (model error, noise): mean |F_hat| over interval V's length before IV
+    pre = (tc >= a - 4.0) & (tc < a)
+    bias = float(np.mean(np.linalg.norm(F_s[pre], axis=1))) if pre.any() else 0.0
+    return {
+        "pull_peak_force_n": round(applied, 3),
+        "estimated_peak_force_n": round(est, 3),
+        "estimated_force_before_pulls_mean_n": round(bias, 3),
+        "estimated_peak_force_raw_n": round(raw, 3),
+    }
+
+
+def _settle_time_s(run: dict, tol_m: float = 0.02) -> float | None:
+    """First time after which |e_p| stays within ``tol_m`` until the rotary motion starts (28 s)."""
+    t, e = run["t_s"], np.linalg.norm(run["e_p_I_m"], axis=1)
+    sel = t <= INTERVALS_S["III"][0]
+    t, e = t[sel], e[sel]
+    out = np.nonzero(e > tol_m)[0]
+    if out.size == 0:
+        return 0.0
+    if out[-1] + 1 >= t.size:
+        return None
+    return float(t[out[-1] + 1])
+
+
+def run(seed: int = 0) -> dict:
+    sched = robust_flight_schedule(np.random.default_rng(seed))
+    variants = {
+        "twin": FlightControllerConfig(),
+        "no_estimator": FlightControllerConfig(use_estimator=False),
+        "no_coupling_model": FlightControllerConfig(use_coupling_model=False),
+    }
+    runs, tables = {}, {}
+    for name, cfg in variants.items():
+        print(f"robust-flight: flying {name} ...", file=sys.stderr, flush=True)
+        r = fly(sched, cfg, seed)
+        runs[name] = r
+        tables[name] = table_exp1(r["t_s"], r["e_p_I_m"], r["e_rpy_rad"]) if r["diverged"] is None else None
+    main = runs["twin"]
+    return {
+        "experiment": "robust-flight",
+        "seed": int(seed),
+        "table": tables["twin"],
+        "paper": PAPER_TABLE_EXP1,
+        "ablation": {
+            name: {"table": tables[name], "diverged": runs[name]["diverged"]} for name in ("no_estimator", "no_coupling_model")
+        },
+        "estimator": _estimator_figures(main, INTERVALS_S["IV"]),
+        "settle_time_2cm_s": _settle_time_s(main),
+        "diverged": main["diverged"],
+        "realtime_factor": round(main["sim_s"] / main["wall_s"], 2),
+        "pulls": [
+            {"start_s": round(p.start_s, 3), "duration_s": round(p.duration_s, 3), "force_I_n": [round(float(x), 3) for x in p.force_I_n]}
+            for p in sched.pulls
+        ],
+    }
+
+
+# ----------------------------------------------------------------------------- goal and table
+def checks(report: dict) -> dict[str, bool]:
+    """The issue's "Done when" figures, each True/False."""
+    tab = report["table"]
+    if tab is None:
+        return {"flew": False}
+    paper_V = report["paper"]["V"]["mean"]
+    no_est = report["ablation"]["no_estimator"]["table"]
+    roll_est = tab["IV"]["max"]["roll_deg"]
+    roll_no = no_est["IV"]["max"]["roll_deg"] if no_est is not None else math.inf
+    est = report["estimator"]
+    st = report["settle_time_2cm_s"]
+    return {
+        "within_2cm_by_6s": st is not None and st <= 6.0,
+        "III_max_position_le_4cm": max(tab["III"]["max"][a] for a in ("x_cm", "y_cm", "z_cm")) <= 4.0,
+        "V_mean_position_le_paper": all(tab["V"]["mean"][a] <= paper_V[a] for a in ("x_cm", "y_cm", "z_cm")),
+        "IV_roll_25pct_smaller_with_estimator": roll_est <= 0.75 * roll_no,
+        "estimated_pull_within_20pct": est["pull_peak_force_n"] > 0
+        and abs(est["estimated_peak_force_n"] / est["pull_peak_force_n"] - 1.0) <= 0.20,
+    }
+
+
+def passed(report: dict) -> bool:
+    return all(checks(report).values())
+
+
+def render(report: dict) -> str:
+    lines = []
+    tab, paper = report["table"], report["paper"]
+    if tab is None:
+        return f"robust-flight: the twin diverged: {report['diverged']}"
+    for stat, sym in (("max", "kappa"), ("mean", "mu"), ("std", "sigma")):
+        rows = []
+        for iv in INTERVALS_S:
+            rows.append((f"{sym} {iv}", "  ".join(f"{paper[iv][stat][a]:6.2f}" for a in AXES), "  ".join(f"{tab[iv][stat][a]:6.2f}" for a in AXES)))
+        lines.append(render_rows(f"Table_Exp1 {stat} |e| (x y z cm, roll pitch yaw deg)", rows))
+    for name, ab in report["ablation"].items():
+        if ab["table"] is None:
+            lines.append(f"ablation {name}: diverged ({ab['diverged']})")
+        else:
+            t = ab["table"]
+            lines.append(
+                f"ablation {name}: IV max roll {t['IV']['max']['roll_deg']:.2f} deg (twin {tab['IV']['max']['roll_deg']:.2f}), "
+                f"III max |e| x/y/z {t['III']['max']['x_cm']:.2f}/{t['III']['max']['y_cm']:.2f}/{t['III']['max']['z_cm']:.2f} cm"
+            )
+    e = report["estimator"]
+    lines.append(
+        f"estimator: pull peak {e['pull_peak_force_n']:.2f} N, estimated peak {e['estimated_peak_force_n']:.2f} N "
+        f"(before the pulls {e['estimated_force_before_pulls_mean_n']:.2f} N)"
+    )
+    lines.append(f"settled within 2 cm at {report['settle_time_2cm_s']} s; real-time factor {report['realtime_factor']}x")
+    lines += [f"  [{'ok' if v else 'FAIL'}] {k}" for k, v in checks(report).items()]
+    return "\n".join(lines)
