@@ -224,7 +224,8 @@ class LayerStiffness:
     (sim/jamming.py). Per bending hinge (11 segments x 2 hinges) and per axial slide. The hinge
     stiffness depends on the bend state of the rest shape (straight -> 90 deg, blended by
     (theta/90deg)^2) and on direction (in/out of the bending plane), and hardens with deflection
-    from the rest shape: k_secant = k (1 + (dq / hardening_rad)^2)."""
+    from the rest shape: k_secant = k (1 + (dq / hardening_rad)^2); a negative hardening_rad
+    softens instead: k / (1 + (dq / hardening_rad)^2) (jammed layers start to slip)."""
 
     bend_straight_Nm_rad: float
     bend_in_plane_90_Nm_rad: float
@@ -243,13 +244,13 @@ class SimArmParams:
     # in sim/calibrate.py (fig_stiffnessTest, fig_softPerformance)
     none: LayerStiffness = LayerStiffness(
         bend_straight_Nm_rad=2.5, bend_in_plane_90_Nm_rad=2.4, bend_out_plane_90_Nm_rad=2.6, hardening_rad=math.inf,
-        axial_N_m=100000.0, bend_damping_Nms_rad=0.02, axial_damping_Ns_m=5.0)
+        axial_N_m=100000.0, bend_damping_Nms_rad=0.05, axial_damping_Ns_m=5.0)
     unjammed: LayerStiffness = LayerStiffness(
         bend_straight_Nm_rad=8.0, bend_in_plane_90_Nm_rad=7.8, bend_out_plane_90_Nm_rad=18.0, hardening_rad=math.inf,
-        axial_N_m=100000.0, bend_damping_Nms_rad=0.06, axial_damping_Ns_m=8.0)
+        axial_N_m=100000.0, bend_damping_Nms_rad=0.1, axial_damping_Ns_m=8.0)
     jammed: LayerStiffness = LayerStiffness(
         bend_straight_Nm_rad=25.0, bend_in_plane_90_Nm_rad=15.0, bend_out_plane_90_Nm_rad=35.0, hardening_rad=math.inf,
-        axial_N_m=150000.0, bend_damping_Nms_rad=0.2, axial_damping_Ns_m=20.0)
+        axial_N_m=150000.0, bend_damping_Nms_rad=0.3, axial_damping_Ns_m=20.0)
     # assumed: numerical armature so the stiff jammed hinges of 14 g segments stay stable at 1 kHz
     # (omega = sqrt(k / I) well under 2/dt); it adds < 1 % to quasi-static behaviour.
     bend_armature_kgm2: float = 1.5e-4

@@ -5,7 +5,8 @@ shape to the straight arm (or to a fixture's shape, for the bench tests).
 
 The hinge stiffness depends on the bend state of the rest shape (blend (theta/90deg)^2 between the
 straight and the 90 deg values), on direction (in / out of the bending plane) and hardens with
-the deflection from the rest shape (secant k (1 + (dq/q_c)^2), refreshed every physics step).
+the deflection from the rest shape (secant k (1 + (dq/q_c)^2) for q_c > 0, softening
+k / (1 + (dq/q_c)^2) for q_c < 0, refreshed every physics step).
 """
 
 from __future__ import annotations
@@ -97,11 +98,18 @@ class StiffeningLayer:
         m = self.model
         dx = (qpos[self.qadr_x] - self.rest_x) / qc
         dy = (qpos[self.qadr_y] - self.rest_y) / qc
-        m.jnt_stiffness[self.jnt_x] = self._kx * (1.0 + dx * dx)
-        m.jnt_stiffness[self.jnt_y] = self._ky * (1.0 + dy * dy)
+        if qc > 0:  # hardening (chain-mail drawn taut)
+            m.jnt_stiffness[self.jnt_x] = self._kx * (1.0 + dx * dx)
+            m.jnt_stiffness[self.jnt_y] = self._ky * (1.0 + dy * dy)
+        else:  # softening (jammed layers begin to slip)
+            m.jnt_stiffness[self.jnt_x] = self._kx / (1.0 + dx * dx)
+            m.jnt_stiffness[self.jnt_y] = self._ky / (1.0 + dy * dy)
 
-    def set_jammed(self, jammed: bool, qpos: np.ndarray) -> None:
-        """Jam: hold the current shape. Unjam: rest shape back to straight."""
+    def set_jammed(self, jammed: bool, qpos: np.ndarray, gravity_qfrc: np.ndarray | None = None) -> None:
+        """Jam: hold the current shape (qpos_spring <- qpos). The layer locks the stress the
+        chambers put in the arm, so releasing the pressure keeps the shape; ``gravity_qfrc``
+        (nv,) (MuJoCo's qfrc_bias at rest) lets the rest shape carry the weight it carried, so
+        jamming a sagging arm does not make it sag further. Unjam: rest back to straight."""
         if not self.has_layer or bool(jammed) == self.jammed:
             return
         self.jammed = bool(jammed)
@@ -109,6 +117,12 @@ class StiffeningLayer:
             self.rest_x = qpos[self.qadr_x].copy()
             self.rest_y = qpos[self.qadr_y].copy()
             self.rest_a = qpos[self.qadr_a].copy()
+            if gravity_qfrc is not None:
+                kx, ky = self._directional()
+                s = self.stiffness
+                self.rest_x += gravity_qfrc[self.dadr_x] / kx
+                self.rest_y += gravity_qfrc[self.dadr_y] / ky
+                self.rest_a += gravity_qfrc[self.dadr_a] / s.axial_N_m
         else:
             self.rest_x[:] = 0.0
             self.rest_y[:] = 0.0

@@ -39,6 +39,7 @@ _ROBOT = dict(contype=2, conaffinity=0)
 _WORLD = dict(contype=1, conaffinity=3)
 _VISUAL = dict(contype=0, conaffinity=0, group=1)
 
+BASE_PLATE_MASS_KG = 1e-3  # part of the arm's 151 g
 ROTOR_PROP_RADIUS_M = 0.216  # 17 in propeller (System Overview: T-MOTOR 17 in props)
 
 
@@ -89,7 +90,7 @@ def _zaxis_quat(d: np.ndarray) -> list[float]:
 
 def ee_mass_kg(end_effector: str, p: EndEffectorParams = END_EFFECTOR) -> float:
     return {
-        "none": 0.0,
+        "none": 1e-4,
         "gripper": p.gripper_mass_kg,
         "camera": p.camera_probe_mass_kg,
         "bolt": p.bolt_installer_mass_kg,
@@ -141,7 +142,7 @@ def build_spec(config: ModelConfig = ModelConfig()) -> mujoco.MjSpec:
     veh.add_freejoint(name="vehicle_free")
     _inertial(veh, vp.total_mass_kg - mp.mass_kg, vp.inertia_B_kgm2)
     veh.add_site(name="vehicle_origin", size=[0.01, 0, 0])
-    _geom(veh, "vehicle_hub", mujoco.mjtGeom.mjGEOM_CYLINDER, (0.14, 0.04), rgba=(0.15, 0.15, 0.17, 1))
+    _geom(veh, "vehicle_hub", mujoco.mjtGeom.mjGEOM_CYLINDER, (0.14, 0.04), rgba=(0.15, 0.15, 0.17, 1), coll=_ROBOT)
     _geom(veh, "vehicle_battery", mujoco.mjtGeom.mjGEOM_BOX, (0.09, 0.05, 0.03), pos=(0, 0, 0.07), rgba=(0.2, 0.3, 0.6, 1))
     rg = rotor_geometry(vp)
     for j in range(6):
@@ -155,7 +156,7 @@ def build_spec(config: ModelConfig = ModelConfig()) -> mujoco.MjSpec:
         veh.add_site(name=f"rotor{j + 1}", pos=[float(v) for v in p], quat=_quat(rg.R_BR[j]), size=[0.02, 0, 0])
         _geom(
             veh, f"rotor{j + 1}_motor", mujoco.mjtGeom.mjGEOM_CYLINDER, (0.032, 0.02),
-            pos=tuple(p - 0.02 * rg.z_B[j]), quat=_quat(rg.R_BR[j]), rgba=(0.7, 0.1, 0.1, 1),
+            pos=tuple(p - 0.02 * rg.z_B[j]), quat=_quat(rg.R_BR[j]), rgba=(0.7, 0.1, 0.1, 1), coll=_ROBOT,
         )
         _geom(
             veh, f"rotor{j + 1}_prop", mujoco.mjtGeom.mjGEOM_CYLINDER, (ROTOR_PROP_RADIUS_M, 0.003),
@@ -208,7 +209,7 @@ def build_spec(config: ModelConfig = ModelConfig()) -> mujoco.MjSpec:
 
     # ---------------- soft arm (S0 .. S1) ----------------
     base = rot.add_body(name="arm_base", pos=[float(v) for v in T_ms0[:3, 3]], quat=_quat(T_ms0[:3, :3]))
-    _inertial(base, 1e-3, (1e-7, 1e-7, 1e-7))
+    _inertial(base, BASE_PLATE_MASS_KG, (1e-7, 1e-7, 1e-7))
     base.add_site(name="arm_base", size=[0.01, 0, 0])
     _geom(base, "arm_base_plate", mujoco.mjtGeom.mjGEOM_CYLINDER, (ap.diameter_m / 2 + 0.004, 0.004), pos=(0, 0, -0.004), rgba=(0.2, 0.2, 0.2, 1))
     h = ap.chamber_radius_h_m
@@ -217,13 +218,21 @@ def build_spec(config: ModelConfig = ModelConfig()) -> mujoco.MjSpec:
     if config.arm_type == "soft":
         n = ap.n_holders
         pitch = ap.length_m / n
-        m_seg = ap.mass_kg / n
+        m_seg = (ap.mass_kg - BASE_PLATE_MASS_KG) / n
         Ixx = m_seg * (3 * r_arm**2 + pitch**2) / 12
         Izz = m_seg * r_arm**2 / 2
+        # joints at the holders' mid-planes (midpoint rule: the polygon through them follows a
+        # constant-curvature arc to O(pitch^2)); a half-pitch stub at the base and at the tip
+        _geom(base, "arm_base_stub", mujoco.mjtGeom.mjGEOM_CYLINDER, (r_arm, pitch / 4 * 0.92), pos=(0, 0, pitch / 4),
+              rgba=(0.9, 0.6, 0.3, 0.9), coll=_ROBOT)
+        for i, b in enumerate(betas):
+            base.add_site(name=f"arm_base_ch{i + 1}", pos=[h * math.cos(b), h * math.sin(b), 0.0], size=[0.002, 0, 0])
         parent = base
         for k in range(n):
-            seg = parent.add_body(name=f"arm_seg{k}", pos=[0, 0, 0.0 if k == 0 else pitch])
-            _inertial(seg, m_seg, (Ixx, Ixx, Izz), ipos=(0, 0, pitch / 2))
+            last = k == n - 1
+            seg_len = pitch / 2 if last else pitch
+            seg = parent.add_body(name=f"arm_seg{k}", pos=[0, 0, pitch / 2 if k == 0 else pitch])
+            _inertial(seg, m_seg, (Ixx, Ixx, Izz), ipos=(0, 0, seg_len / 2))
             for ax, nm in (([1, 0, 0], "bend_x"), ([0, 1, 0], "bend_y")):
                 seg.add_joint(
                     name=f"arm_seg{k}_{nm}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=ax,
@@ -236,24 +245,25 @@ def build_spec(config: ModelConfig = ModelConfig()) -> mujoco.MjSpec:
                 limited=mujoco.mjtLimited.mjLIMITED_TRUE,
             )
             _geom(
-                seg, f"arm_seg{k}_shell", mujoco.mjtGeom.mjGEOM_CYLINDER, (r_arm, pitch / 2 * 0.92), pos=(0, 0, pitch / 2),
+                seg, f"arm_seg{k}_shell", mujoco.mjtGeom.mjGEOM_CYLINDER, (r_arm, seg_len / 2 * 0.92), pos=(0, 0, seg_len / 2),
                 rgba=(0.93, 0.55, 0.2, 0.9) if k % 2 == 0 else (0.9, 0.6, 0.3, 0.9), coll=_ROBOT, friction=[0.6, 0.005, 0.0001],
             )
             for i, b in enumerate(betas):
                 seg.add_site(name=f"arm_seg{k}_ch{i + 1}", pos=[h * math.cos(b), h * math.sin(b), 0.0], size=[0.002, 0, 0])
             parent = seg
         tip_body = parent
-        tip_z = pitch
+        tip_z = pitch / 2
         for i, b in enumerate(betas):
             tip_body.add_site(name=f"arm_tip_ch{i + 1}", pos=[h * math.cos(b), h * math.sin(b), tip_z], size=[0.002, 0, 0])
         for i in range(3):
             t = spec.add_tendon(name=f"chamber{i + 1}", rgba=[0.1, 0.4, 0.9, 1], width=0.0015)
+            t.wrap_site(f"arm_base_ch{i + 1}")
             for k in range(n):
                 t.wrap_site(f"arm_seg{k}_ch{i + 1}")
             t.wrap_site(f"arm_tip_ch{i + 1}")
     else:
         seg = base.add_body(name="arm_rigid", pos=[0, 0, 0])
-        _inertial(seg, ap.mass_kg, (ap.mass_kg * (3 * r_arm**2 + ap.length_m**2) / 12,) * 2 + (ap.mass_kg * r_arm**2 / 2,), ipos=(0, 0, ap.length_m / 2))
+        _inertial(seg, ap.mass_kg - BASE_PLATE_MASS_KG, (ap.mass_kg * (3 * r_arm**2 + ap.length_m**2) / 12,) * 2 + (ap.mass_kg * r_arm**2 / 2,), ipos=(0, 0, ap.length_m / 2))
         _geom(seg, "arm_rigid_shell", mujoco.mjtGeom.mjGEOM_CYLINDER, (r_arm * 0.6, ap.length_m / 2), pos=(0, 0, ap.length_m / 2), rgba=(0.4, 0.4, 0.45, 1), coll=_ROBOT)
         tip_body, tip_z = seg, ap.length_m
     tip_body.add_site(name="arm_tip", pos=[0, 0, tip_z], size=[0.006, 0, 0])
@@ -262,9 +272,10 @@ def build_spec(config: ModelConfig = ModelConfig()) -> mujoco.MjSpec:
     ee = tip_body.add_body(name="ee_mount", pos=[0, 0, tip_z])
     L_ee = EE_LENGTH_M[config.end_effector]
     if config.end_effector == "none":
-        _inertial(ee, 1e-4, (1e-8, 1e-8, 1e-8))
+        _inertial(ee, m_ee, (1e-8, 1e-8, 1e-8))
     else:
-        _inertial(ee, m_ee * 0.7, (m_ee * 0.7 * 4e-4,) * 3, ipos=(0, 0, L_ee / 3))
+        f_mount = 1.0 if config.end_effector == "camera" else 0.7  # the rest is in fingers / spindle
+        _inertial(ee, m_ee * f_mount, (m_ee * f_mount * 4e-4,) * 3, ipos=(0, 0, L_ee / 3))
         _geom(ee, "ee_bracket", mujoco.mjtGeom.mjGEOM_CYLINDER, (0.028, 0.008), pos=(0, 0, 0.008), rgba=(0.25, 0.25, 0.3, 1), coll=_ROBOT)
     if config.end_effector == "gripper":
         _geom(ee, "gripper_palm", mujoco.mjtGeom.mjGEOM_BOX, (0.035, 0.012, 0.01), pos=(0, 0, 0.026), rgba=(0.3, 0.3, 0.3, 1), coll=_ROBOT)

@@ -92,7 +92,7 @@ class Twin:
         self.arm = arm
         m = self.model
         self.soft = config.model.arm_type == "soft"
-        self.layer = StiffeningLayer(m, SIM_ARM, config.stiffening_layer) if self.soft else None
+        self.layer = StiffeningLayer(m, config.model.sim_arm, config.stiffening_layer) if self.soft else None
         self.pneu = PneumaticsPlant(config.pneumatics, config.model.soft_arm)
         self.servo = ServoModel(config.model.manipulator)
         self.alloc = Allocation(config.model.vehicle)
@@ -168,6 +168,7 @@ class Twin:
         if jammed:
             self.pneu.set_layer_pressure(cfg.pneumatics.pump_vacuum_kpa)
         self._disturbances: list[ExternalForce] = []
+        self._tip_force_I = np.zeros(3)
         self._ext_wrench_B = np.zeros(6)
         self._next_flight = 0.0
         self._next_arm = 0.0
@@ -229,6 +230,13 @@ class Twin:
             raise ValueError("disturbance duration_s and ramp_s must be >= 0")
         self._disturbances.append(disturbance)
 
+    def set_tip_force(self, force_I_n: np.ndarray) -> None:
+        """A held force (3,) in I at the arm tip S1 (a hung weight, a test probe) until changed."""
+        f = np.asarray(force_I_n, float)
+        if f.shape != (3,) or not np.all(np.isfinite(f)):
+            raise ValueError("tip force must be 3 finite numbers")
+        self._tip_force_I = f
+
     def clear_disturbances(self) -> None:
         self._disturbances = []
 
@@ -287,6 +295,10 @@ class Twin:
         d = self.data
         d.xfrc_applied[:] = 0.0
         self._ext_wrench_B = np.zeros(6)
+        if np.any(self._tip_force_I):
+            b = int(self.model.site_bodyid[self._site_tip])
+            d.xfrc_applied[b, :3] += self._tip_force_I
+            d.xfrc_applied[b, 3:] += np.cross(d.site_xpos[self._site_tip] - d.xipos[b], self._tip_force_I)
         t = d.time
         for dist in self._disturbances:
             if t < dist.start_s or t > dist.start_s + dist.duration_s:
@@ -369,11 +381,11 @@ class Twin:
         if self.layer is not None:
             pp = self.config.pneumatics
             if not self.layer.jammed and self.pneu.p_layer_kpa <= pp.jam_on_kpa:
-                self.layer.set_jammed(True, d.qpos)
+                self.layer.set_jammed(True, d.qpos, d.qfrc_bias)
             elif self.layer.jammed and self.pneu.p_layer_kpa >= pp.jam_off_kpa:
                 self.layer.set_jammed(False, d.qpos)
             self.layer.update(d.qpos)
-            d.ctrl[self._act_chamber] = SIM_ARM.chamber_force_max_n * eff / abs(self.config.pneumatics.pump_vacuum_kpa)
+            d.ctrl[self._act_chamber] = self.config.model.sim_arm.chamber_force_max_n * eff / abs(self.config.pneumatics.pump_vacuum_kpa)
         self.omega = motor_step(self.omega, np.asarray(cmd.rotor_speed_cmd_rad_s, float), dt, self._vp)
         d.ctrl[self._act_servo] = self.servo.torque(cmd.eta_target_rad, float(d.qpos[self._qadr_rot]), float(d.qvel[self._dadr_rot]), dt)
         self._apply_controls()

@@ -1,0 +1,233 @@
+import math
+
+import numpy as np
+import pytest
+
+from aersom_twin.arm import arc_from_tip, lengths_from_arc
+from aersom_twin.interfaces import ExternalForce
+from aersom_twin.sim import ModelConfig, SceneBox, Twin, TwinConfig
+from aersom_twin.sim.meshes import body_meshes
+from aersom_twin.sim.pneumatics import PneumaticsPlant
+
+
+@pytest.fixture(scope="module")
+def twin():
+    return Twin(TwinConfig())
+
+
+def test_model_mass_and_names(twin):
+    m = twin.model
+    veh = m.body("vehicle").id
+    assert m.body_subtreemass[veh] == pytest.approx(8.875, abs=1e-6)
+    rot = m.body("rotary").id
+    assert m.body_subtreemass[rot] == pytest.approx(2.497, abs=1e-6)
+    for kind, n in ((0, m.nbody), (1, m.njnt), (2, m.ngeom), (3, m.nsite), (4, m.nu), (5, m.ntendon)):
+        getter = [m.body, m.joint, m.geom, m.site, m.actuator, m.tendon][kind]
+        names = [getter(i).name for i in range(n)]
+        assert all(names[1 if kind == 0 else 0:]), "every element is named"
+        assert len(set(names)) == len(names)
+
+
+def test_stability_random_commands_every_actuator():
+    tw = Twin(TwinConfig(model=ModelConfig(end_effector="gripper")))
+    tw.reset(3)
+    rng = np.random.default_rng(7)
+    for _ in range(40):  # 2 s of sim, a new random command every 50 ms
+        tw.set_command(
+            rotor_speed_cmd_rad_s=rng.uniform(0, 690, 6), eta_target_rad=rng.uniform(-2.1, 2.1),
+            chamber_pressure_cmd_kpa=rng.uniform(-60, 0, 3), jam=bool(rng.integers(2)),
+            gripper_opening_m=rng.uniform(0, 0.042),
+        )
+        s = tw.step(0.05)
+    assert tw.warnings() == {}
+    assert np.all(np.isfinite(tw.data.qpos)) and np.all(np.isfinite(tw.data.qvel))
+    assert s.t_s == pytest.approx(2.0)
+    tb = Twin(TwinConfig(model=ModelConfig(end_effector="bolt")))
+    tb.reset(1)
+    for _ in range(20):
+        tb.set_command(spindle_speed_rad_s=rng.uniform(-12, 12), eta_target_rad=rng.uniform(-2, 2),
+                       chamber_pressure_cmd_kpa=rng.uniform(-60, 0, 3), rotor_speed_cmd_rad_s=rng.uniform(0, 690, 6))
+        tb.step(0.05)
+    assert tb.warnings() == {}
+
+
+def test_open_loop_hover_with_allocated_wrench(twin):
+    twin.reset(0, on_stand=True)
+    twin.step(0.5)  # let the arm settle on the stand
+    om = twin.hover_rotor_speeds()
+    twin.omega = om.copy()
+    twin.set_command(rotor_speed_cmd_rad_s=om)
+    p0 = twin.state().vehicle.p_IB
+    twin.set_on_stand(False)
+    for _ in range(10):
+        s = twin.step(0.1)
+        assert np.linalg.norm(s.vehicle.p_IB - p0) < 0.05
+    # and without thrust it falls: the hover really is held by the rotors
+    twin.reset(0)
+    assert twin.step(0.3).vehicle.p_IB[2] < 1.0 - 0.3
+
+
+def test_rotor_reaction_torque_sign(twin):
+    twin.reset(0, p_IB_m=np.array([0, 0, 2.0]))
+    twin.model.opt.gravity[:] = 0
+    try:
+        w = np.zeros(6)
+        w[0] = 400.0  # rotor 1 only: spin sign +1 -> yaw torque along +z_R1 (Eq.FlightDyn.6)
+        twin.omega = w.copy()
+        twin.set_command(rotor_speed_cmd_rad_s=w)
+        twin.step(0.002)
+        from aersom_twin.vehicle import Allocation
+
+        A = Allocation()
+        expected = A.wrench(w**2)
+        f_B = twin.data.qfrc_actuator[:6]  # free joint: force in I, torque in B
+        R = twin.state().vehicle.R_IB
+        assert np.allclose(R.T @ f_B[:3], expected[:3], rtol=1e-3, atol=1e-3)
+        assert np.allclose(f_B[3:6], expected[3:], rtol=1e-2, atol=2e-3)
+    finally:
+        twin.model.opt.gravity[:] = [0, 0, -9.81]
+
+
+def test_same_seed_same_trajectory():
+    def run(seed):
+        tw = Twin(TwinConfig())
+        tw.reset(seed)
+        om = tw.hover_rotor_speeds() * 1.01
+        tw.set_command(rotor_speed_cmd_rad_s=om, chamber_pressure_cmd_kpa=np.array([-30.0, 0, -10]), jam=False, eta_target_rad=0.3)
+        out = []
+        for _ in range(20):
+            tw.step(0.02)
+            out.append(np.concatenate([tw.data.qpos, tw.data.qvel, tw.sensors().mocap.p_IB, tw.sensors().chamber_pressure_kpa]))
+        return np.array(out)
+
+    a, b, c = run(5), run(5), run(6)
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, c)
+
+
+def test_tendon_lengths_match_constant_curvature():
+    tw = Twin(TwinConfig(model=ModelConfig(gravity=False, end_effector="none"), on_stand=True))
+    tw.reset(0, jammed=False)
+    tw.set_command(jam=False)
+    for cmd in ([-60.0, 0.0, 0.0], [-40.0, -20.0, 0.0], [-15.0, -50.0, -30.0]):
+        tw.set_command(chamber_pressure_cmd_kpa=np.array(cmd))
+        s = tw.step(2.0)
+        arc = arc_from_tip(tw._p_S0S1())
+        expected = lengths_from_arc(arc)
+        assert np.max(np.abs(s.chamber_length_m - expected)) < 1e-3, (cmd, s.chamber_length_m, expected)
+        assert s.arc[2] > math.radians(10)
+
+
+def test_jamming_stiffens_and_holds_shape():
+    tw = Twin(TwinConfig(model=ModelConfig(end_effector="none"), on_stand=True, eta0_rad=math.pi / 2))
+    tw.reset(0, jammed=False)
+    tw.set_command(jam=False)
+    load = np.array([1.0, 0.0, 0.0])
+
+    def deflection():
+        p0 = tw._p_S0S1()
+        tw.set_tip_force(load)
+        tw.step(1.0)
+        d = np.linalg.norm(tw._p_S0S1() - p0)
+        tw.set_tip_force(np.zeros(3))
+        tw.step(1.0)
+        return d
+
+    tw.step(0.5)
+    d_unjammed = deflection()
+    tw.set_command(jam=True)
+    tw.step(0.5)
+    assert tw.state().jammed
+    d_jammed = deflection()
+    assert d_unjammed >= 2.0 * d_jammed
+    # bend with chamber 1, jam, release the pressure: the bend stays
+    tw.set_command(jam=False, chamber_pressure_cmd_kpa=np.array([-50.0, 0, 0]))
+    bent = tw.step(2.5).arc[2]
+    assert bent > math.radians(25)
+    tw.set_command(jam=True)
+    tw.step(0.5)
+    tw.set_command(chamber_pressure_cmd_kpa=np.zeros(3))
+    held = tw.step(2.0).arc[2]
+    assert held > 0.85 * bent
+    tw.set_command(jam=False)
+    released = tw.step(2.0).arc[2]
+    assert released < 0.3 * bent
+
+
+def test_disturbance_and_stand(twin):
+    twin.reset(0, on_stand=True)
+    twin.add_disturbance(ExternalForce(force_I_n=np.array([20.0, 0, 0]), point_B_m=np.array([0, 0.3, -0.32]), start_s=0.1, duration_s=0.3))
+    twin.step(0.2)
+    s = twin.state()
+    assert s.external_wrench_B[0] == pytest.approx(20.0, rel=1e-6)
+    assert s.external_wrench_B[4] == pytest.approx(-0.32 * 20.0, rel=1e-6)  # tau_y = z F_x
+    assert np.linalg.norm(s.vehicle.p_IB - np.array([0, 0, 1.0])) < 0.005  # held by the stand
+    twin.step(0.4)
+    assert np.allclose(twin.state().external_wrench_B, 0)
+
+
+def test_pneumatics_pressure_tracks_and_has_hysteresis():
+    plant = PneumaticsPlant()
+    dt = 0.001
+    for target in (-20.0, -45.0):
+        for _ in range(3000):
+            plant.step(dt, np.full(3, target), plant.p_chamber_kpa, False)
+        assert np.mean(plant.p_chamber_kpa) == pytest.approx(target, abs=3.0)
+    # slow triangle sweep: the effective pull differs on suction and release at the same pressure
+    plant.reset()
+    sweep = np.concatenate([np.linspace(0, -60, 601), np.linspace(-60, 0, 601)])
+    y = np.array([plant.hysteresis.update(np.full(3, p))[0] for p in sweep])
+    up, down = y[300], y[601 + 300]  # both at -30 kPa
+    assert abs(up - down) > 2.0
+    assert plant.hysteresis.update(np.full(3, -60.0))[0] < -50
+
+
+def test_sensors_delayed_and_noisy(twin):
+    twin.reset(2)
+    twin.step(0.2)
+    s = twin.sensors()
+    truth = twin.state()
+    assert s.t_s == truth.t_s
+    assert 0 < np.linalg.norm(s.mocap.p_IB - truth.vehicle.p_IB) < 0.05
+    assert np.all(s.chamber_pressure_kpa <= 0.5)
+
+
+def test_body_meshes_and_poses_cover_robot(twin):
+    meshes = body_meshes(twin.model)
+    poses = twin.body_poses()
+    for name in ("vehicle", "rotary", "arm_seg0", "arm_seg10", "gripper_finger_left"):
+        assert name in poses and name in meshes
+    v = meshes["vehicle"]
+    extent = np.ptp(np.concatenate([g.vertices_m for g in v]), axis=0)
+    assert extent[0] > 1.2  # 1200 mm frame plus props
+
+
+def test_end_effectors_and_rigid_arm_and_scene():
+    cam = Twin(TwinConfig(model=ModelConfig(end_effector="camera", scene=(SceneBox(name="wall", half_size_m=(0.1, 0.5, 0.5), p_I_m=(2, 0, 0.5)),))))
+    assert cam.model.camera("probe_camera").id >= 0
+    assert cam.model.body("scene_wall").id > 0
+    rig = Twin(TwinConfig(model=ModelConfig(arm_type="rigid", end_effector="bolt")))
+    rig.reset(0, on_stand=True)
+    rig.set_command(spindle_speed_rad_s=5.0)
+    s = rig.step(0.5)
+    assert s.spindle_angle_rad > 1.0
+    assert np.allclose(s.chamber_length_m, 0.165)
+    g = Twin(TwinConfig(model=ModelConfig(end_effector="gripper")))
+    g.reset(0, on_stand=True)
+    g.set_command(gripper_opening_m=0.01)
+    assert g.step(0.5).gripper_opening_m == pytest.approx(0.01, abs=0.002)
+    g.set_command(gripper_opening_m=0.042)
+    assert g.step(0.5).gripper_opening_m == pytest.approx(0.042, abs=0.002)
+    with pytest.raises(ValueError, match="end_effector"):
+        ModelConfig(end_effector="hammer")
+
+
+def test_servo_profile_limits_rate():
+    tw = Twin(TwinConfig(on_stand=True))
+    tw.reset(0, on_stand=True)
+    tw.set_command(eta_target_rad=-1.0)
+    rates = []
+    for _ in range(30):
+        rates.append(abs(tw.step(0.1).eta_rate_rad_s))
+    assert max(rates) < 0.48 * 1.1
+    assert tw.state().eta_rad == pytest.approx(-1.0, abs=0.01)
