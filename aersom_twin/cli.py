@@ -17,6 +17,9 @@ from collections.abc import Sequence
 COMMAND_MODULES: list[str] = [
     "aersom_twin.experiments._cli",
     "aersom_twin.dashboard._cli",
+    "aersom_twin.perception._cli",
+    "aersom_twin.mission._cli",
+    "aersom_twin.recording._cli",
 ]
 
 

@@ -132,7 +132,15 @@ class Gust:
     force_n: Vec3 = spec(doc="peak force in the inertial frame", items_min=[-200.0] * 3, items_max=[200.0] * 3, unit="N")
 
 
-Disturbance = Union[Pull, RandomPulls, Gust]
+@dataclass(frozen=True, kw_only=True)
+class RobustFlightPulls:
+    """The three random wire pulls of the robust flight test, drawn from the mission seed by
+    ``experiments.robust_flight.robust_flight_schedule`` (same seed, same pulls as the experiment)."""
+
+    kind: Literal["robust_flight_pulls"] = spec(doc="disturbance kind")
+
+
+Disturbance = Union[Pull, RandomPulls, Gust, RobustFlightPulls]
 
 
 # ----------------------------------------------------------------------------- contact targets
@@ -149,6 +157,8 @@ class ContactTarget:
 # ----------------------------------------------------------------------------- phases
 
 _NAME = dict(doc="label shown in progress and events (default: the phase type)", default="")
+_AT = dict(doc="start no earlier than this mission time, holding the current references until then (null: "
+               "right after the previous phase)", default=None, minimum=0.0, maximum=36000.0, unit="s")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -157,6 +167,7 @@ class TakeOff:
 
     type: Literal["takeoff"] = spec(doc="phase type")
     name: str = spec(**_NAME)
+    at_s: float | None = spec(**_AT)
     height_m: float = spec(doc="target height of the vehicle origin", minimum=0.2, maximum=20.0, unit="m")
     speed_m_s: float = spec(doc="climb speed", default=0.5, exclusive_minimum=0.0, maximum=3.0, unit="m/s")
     tolerance_m: float = spec(doc="success: position error below", default=0.05, exclusive_minimum=0.0, maximum=1.0, unit="m")
@@ -169,6 +180,7 @@ class GoTo:
 
     type: Literal["goto"] = spec(doc="phase type")
     name: str = spec(**_NAME)
+    at_s: float | None = spec(**_AT)
     position_m: Vec3 = spec(doc="target vehicle origin", items_min=[-50.0, -50.0, 0.2], items_max=[50.0, 50.0, 50.0], unit="m")
     yaw_deg: float = spec(doc="target heading", default=0.0, minimum=-180.0, maximum=180.0, unit="deg")
     speed_m_s: float = spec(doc="travel speed", default=0.5, exclusive_minimum=0.0, maximum=3.0, unit="m/s")
@@ -182,6 +194,7 @@ class Hover:
 
     type: Literal["hover"] = spec(doc="phase type")
     name: str = spec(**_NAME)
+    at_s: float | None = spec(**_AT)
     duration_s: float = spec(doc="how long", exclusive_minimum=0.0, maximum=3600.0, unit="s")
     position_m: Vec3 | None = spec(doc="hover point, given as a step reference (null: hold the current reference)",
                                    default=None, items_min=[-50.0, -50.0, 0.2], items_max=[50.0, 50.0, 50.0], unit="m")
@@ -197,6 +210,7 @@ class Rotate:
 
     type: Literal["rotate"] = spec(doc="phase type")
     name: str = spec(**_NAME)
+    at_s: float | None = spec(**_AT)
     eta_deg: float = spec(doc="target joint angle", minimum=-ETA_LIMIT_DEG, maximum=ETA_LIMIT_DEG, unit="deg")
     tolerance_deg: float = spec(doc="success: angle error below", default=1.0, exclusive_minimum=0.0, maximum=20.0, unit="deg")
     hold_s: float = spec(doc="stay this long after reaching it", default=0.0, minimum=0.0, maximum=3600.0, unit="s")
@@ -209,6 +223,7 @@ class ArmTarget:
 
     type: Literal["arm_target"] = spec(doc="phase type")
     name: str = spec(**_NAME)
+    at_s: float | None = spec(**_AT)
     tip_m: Vec3 = spec(doc="tip target p_S0S1 in S0 (z along the arm); must be reachable", items_min=WS_LOWER_M,
                        items_max=WS_UPPER_M, unit="m")
     tolerance_m: float = spec(doc="success: tip error below", default=0.003, exclusive_minimum=0.0, maximum=0.05, unit="m")
@@ -222,6 +237,7 @@ class Jam:
 
     type: Literal["jam"] = spec(doc="phase type")
     name: str = spec(**_NAME)
+    at_s: float | None = spec(**_AT)
     settle_s: float = spec(doc="wait after the command", default=0.5, minimum=0.0, maximum=60.0, unit="s")
     timeout_s: float = spec(doc="failure if the layer is not jammed by then", default=5.0, exclusive_minimum=0.0, maximum=600.0, unit="s")
 
@@ -232,6 +248,7 @@ class Unjam:
 
     type: Literal["unjam"] = spec(doc="phase type")
     name: str = spec(**_NAME)
+    at_s: float | None = spec(**_AT)
     settle_s: float = spec(doc="wait after the command", default=0.5, minimum=0.0, maximum=60.0, unit="s")
     timeout_s: float = spec(doc="failure if the layer is still jammed by then", default=5.0, exclusive_minimum=0.0, maximum=600.0, unit="s")
 
@@ -242,6 +259,7 @@ class Gripper:
 
     type: Literal["gripper"] = spec(doc="phase type")
     name: str = spec(**_NAME)
+    at_s: float | None = spec(**_AT)
     action: Literal["open", "close"] = spec(doc="open to the maximum or close fully")
     tolerance_m: float = spec(doc="success: opening within this of the goal (or blocked by a grasped object)",
                               default=0.002, exclusive_minimum=0.0, maximum=0.02, unit="m")
@@ -255,6 +273,7 @@ class Approach:
 
     type: Literal["approach"] = spec(doc="phase type")
     name: str = spec(**_NAME)
+    at_s: float | None = spec(**_AT)
     target: ContactTarget = spec(doc="contact point and normal")
     standoff_m: float = spec(doc="start distance along the normal", default=0.10, minimum=0.0, maximum=2.0, unit="m")
     speed_m_s: float = spec(doc="approach speed along the normal", default=0.05, exclusive_minimum=0.0, maximum=1.0, unit="m/s")
@@ -268,6 +287,7 @@ class HoldContact:
 
     type: Literal["hold_contact"] = spec(doc="phase type")
     name: str = spec(**_NAME)
+    at_s: float | None = spec(**_AT)
     duration_s: float = spec(doc="how long", exclusive_minimum=0.0, maximum=3600.0, unit="s")
     push_m: float = spec(doc="reference this far past the contact point along -normal", default=0.01, minimum=0.0, maximum=0.2, unit="m")
     min_force_n: float = spec(doc="failure if the force stays below it for more than 0.5 s", default=0.2, minimum=0.0, maximum=100.0, unit="N")
@@ -279,6 +299,7 @@ class Insert:
 
     type: Literal["insert"] = spec(doc="phase type")
     name: str = spec(**_NAME)
+    at_s: float | None = spec(**_AT)
     depth_m: float = spec(doc="insertion depth", exclusive_minimum=0.0, maximum=0.5, unit="m")
     speed_m_s: float = spec(doc="insertion speed", default=0.01, exclusive_minimum=0.0, maximum=0.5, unit="m/s")
     max_force_n: float = spec(doc="failure above this contact force", default=40.0, exclusive_minimum=0.0, maximum=500.0, unit="N")
@@ -291,6 +312,7 @@ class Screw:
 
     type: Literal["screw"] = spec(doc="phase type")
     name: str = spec(**_NAME)
+    at_s: float | None = spec(**_AT)
     turns: float = spec(doc="spindle turns", exclusive_minimum=0.0, maximum=100.0)
     spindle_speed_rad_s: float = spec(doc="spindle speed", default=END_EFFECTOR.spindle_speed_rad_s,
                                       exclusive_minimum=0.0, maximum=END_EFFECTOR.spindle_speed_rad_s, unit="rad/s")
@@ -303,6 +325,7 @@ class Release:
 
     type: Literal["release"] = spec(doc="phase type")
     name: str = spec(**_NAME)
+    at_s: float | None = spec(**_AT)
     retreat_m: float = spec(doc="back-off distance", default=0.10, minimum=0.0, maximum=2.0, unit="m")
     speed_m_s: float = spec(doc="back-off speed", default=0.1, exclusive_minimum=0.0, maximum=1.0, unit="m/s")
     timeout_s: float = spec(doc="failure if not done by then", default=20.0, exclusive_minimum=0.0, maximum=3600.0, unit="s")
@@ -314,6 +337,7 @@ class Return:
 
     type: Literal["return"] = spec(doc="phase type")
     name: str = spec(**_NAME)
+    at_s: float | None = spec(**_AT)
     speed_m_s: float = spec(doc="travel speed", default=0.5, exclusive_minimum=0.0, maximum=3.0, unit="m/s")
     tolerance_m: float = spec(doc="success: position error below", default=0.05, exclusive_minimum=0.0, maximum=1.0, unit="m")
     timeout_s: float = spec(doc="failure if not reached by then", default=60.0, exclusive_minimum=0.0, maximum=3600.0, unit="s")
@@ -325,6 +349,7 @@ class Land:
 
     type: Literal["land"] = spec(doc="phase type")
     name: str = spec(**_NAME)
+    at_s: float | None = spec(**_AT)
     speed_m_s: float = spec(doc="descent speed", default=0.3, exclusive_minimum=0.0, maximum=2.0, unit="m/s")
     ground_height_m: float = spec(doc="height of the vehicle origin when standing on its gear", default=0.32,
                                   minimum=0.0, maximum=5.0, unit="m")
@@ -351,7 +376,7 @@ class Interval:
 @dataclass(frozen=True, kw_only=True)
 class PoseErrorTable:
     """Maximum, mean and standard deviation of the absolute vehicle pose errors (cm, deg) per interval
-    (Table_Exp1)."""
+    (Table_Exp1, computed by ``experiments.robust_flight.table_exp1``)."""
 
     kind: Literal["pose_error_table"] = spec(doc="metric kind")
     intervals: tuple[Interval, ...] = spec(doc="rows of the table", min_items=1)
@@ -474,8 +499,10 @@ def _semantic_errors(m: Mission, file: str, base_dir: Path) -> list[str]:
     return errs
 
 
-def load_mission_text(text: str, file: str = "<string>", base_dir: str | Path = ".") -> LoadedMission:
-    """Parse and check YAML text; raises MissionError naming ``file`` and the key path."""
+def load_mission_text(text: str, file: str = "<string>", base_dir: str | Path = ".", *,
+                      check_files: bool = True) -> LoadedMission:
+    """Parse and check YAML text; raises MissionError naming ``file`` and the key path.
+    ``check_files=False`` skips the scene-file existence check (replaying a recording elsewhere)."""
     import yaml
 
     try:
@@ -489,6 +516,8 @@ def load_mission_text(text: str, file: str = "<string>", base_dir: str | Path = 
         raise MissionError([f"{file}: <top>: empty file (a mission needs at least 'mission' and 'phases')"])
     m = parse(data, Mission, file)
     errs = _semantic_errors(m, file, Path(base_dir))
+    if not check_files:
+        errs = [e for e in errs if not (": scene.cloud:" in e or ": scene.surface:" in e)]
     if errs:
         raise MissionError(errs)
     return LoadedMission(mission=m, path=file, text=text, base_dir=str(Path(base_dir).resolve()))
@@ -515,7 +544,7 @@ def phase_label(ph: Phase, index: int) -> str:
 
 
 __all__ = [
-    "Approach", "ArmTarget", "ArmTipError", "ContactTarget", "Disturbance", "GoTo", "Gripper", "Gust",
+    "Approach", "ArmTarget", "ArmTipError", "ContactTarget", "Disturbance", "GoTo", "Gripper", "Gust", "RobustFlightPulls",
     "HoldContact", "Hover", "Insert", "Interval", "Jam", "Land", "LoadedMission", "Metric", "Mission",
     "MissionError", "Phase", "PoseErrorTable", "Pull", "RandomPulls", "Release", "Return", "Robot", "Rotate",
     "Scene", "SceneObject", "Screw", "StartState", "TakeOff", "Unjam", "load_mission", "load_mission_text",

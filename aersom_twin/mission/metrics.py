@@ -1,6 +1,6 @@
 """Mission metrics, computed only from the recorded rows (``mission.rows``), so the runner and
-``aersom-twin replay`` of its recording give identical numbers. Imports numpy, geometry and
-mission.format only.
+``aersom-twin replay`` of its recording give identical numbers. Imports numpy, geometry,
+mission.format and the pure Table_Exp1 function of experiments.robust_flight.
 """
 
 from __future__ import annotations
@@ -10,35 +10,49 @@ import numpy as np
 from aersom_twin.geometry import matrix_from_quat, rpy_from_matrix
 from aersom_twin.mission import format as F
 
-POSE_AXES = ("e_x_cm", "e_y_cm", "e_z_cm", "e_roll_deg", "e_pitch_deg", "e_yaw_deg")
+POSE_AXES = ("x_cm", "y_cm", "z_cm", "roll_deg", "pitch_deg", "yaw_deg")  # as experiments.robust_flight.AXES
 
 
-def _rpy_deg(q_wxyz: np.ndarray) -> np.ndarray:
-    return np.array([np.degrees(rpy_from_matrix(matrix_from_quat(q))) for q in q_wxyz])
-
-
-def pose_errors(state_rows: list[dict], command_rows: list[dict]) -> tuple[np.ndarray, np.ndarray]:
-    """(t (N,), |errors| (N, 6)): position errors in cm and roll/pitch/yaw errors in deg of the
-    vehicle against the reference in effect at each tick (rows paired by time)."""
+def pose_errors(state_rows: list[dict], command_rows: list[dict]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(t (N,), e_p_I_m (N, 3), e_rpy_rad (N, 3)): vehicle position error p - p_d in I and the
+    attitude error as roll/pitch/yaw of R_d^T R, against the reference in effect at each tick
+    (rows paired by time)."""
     cmd = {round(r["t_s"], 9): r for r in command_rows if r["p_IB_d"] is not None}
-    t, p, pd, q, qd = [], [], [], [], []
+    t, e_p, e_a = [], [], []
     for s in state_rows:
         c = cmd.get(round(s["t_s"], 9))
         if c is None:
             continue
-        t.append(s["t_s"]); p.append(s["p_IB"]); pd.append(c["p_IB_d"]); q.append(s["q_IB"]); qd.append(c["q_IB_d"])
+        t.append(s["t_s"])
+        e_p.append(np.subtract(s["p_IB"], c["p_IB_d"]))
+        R = matrix_from_quat(np.asarray(s["q_IB"]))
+        R_d = matrix_from_quat(np.asarray(c["q_IB_d"]))
+        e_a.append(rpy_from_matrix(R_d.T @ R))
     if not t:
-        return np.zeros(0), np.zeros((0, 6))
-    e_p = np.abs(np.asarray(p) - np.asarray(pd)) * 100.0
-    e_a = _rpy_deg(np.asarray(q)) - _rpy_deg(np.asarray(qd))
-    e_a = np.abs((e_a + 180.0) % 360.0 - 180.0)
-    return np.asarray(t), np.hstack([e_p, e_a])
+        return np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3))
+    return np.asarray(t), np.asarray(e_p), np.asarray(e_a)
+
+
+def pose_error_table(t: np.ndarray, e_p: np.ndarray, e_rpy: np.ndarray, intervals) -> dict:
+    """Table_Exp1 (``experiments.robust_flight.table_exp1``) over the intervals that hold samples;
+    an interval the run never reached is reported as {"samples": 0}."""
+    from aersom_twin.experiments.robust_flight import table_exp1
+
+    out: dict = {}
+    for iv in intervals:
+        n = int(((t >= iv.start_s - 1e-9) & (t <= iv.end_s + 1e-9)).sum())
+        if n == 0:
+            out[iv.name] = {"samples": 0}
+            continue
+        row = table_exp1(t, e_p, e_rpy, {iv.name: (iv.start_s, iv.end_s)})[iv.name]
+        out[iv.name] = {**row, "samples": n}
+    return out
 
 
 def error_table(t: np.ndarray, errors: np.ndarray, intervals, names: tuple[str, ...]) -> dict:
     """{interval: {"interval_s": [a, b], "n": .., "max"|"mean"|"std": {name: value}}} over the samples
     with a <= t <= b (Table_Exp1's kappa, mu, sigma; std with ddof 0)."""
-    out = {}
+    out: dict = {}
     for iv in intervals:
         sel = (t >= iv.start_s - 1e-9) & (t <= iv.end_s + 1e-9)
         e = errors[sel]
@@ -66,8 +80,8 @@ def compute_metrics(mission: F.Mission, rows: dict[str, list[dict]]) -> dict:
     out: dict = {}
     for met in mission.metrics:
         if isinstance(met, F.PoseErrorTable):
-            t, e = pose_errors(rows.get("/state", []), rows.get("/command", []))
-            out["pose_error_table"] = error_table(t, e, met.intervals, POSE_AXES)
+            t, e_p, e_rpy = pose_errors(rows.get("/state", []), rows.get("/command", []))
+            out["pose_error_table"] = pose_error_table(t, e_p, e_rpy, met.intervals)
         elif isinstance(met, F.ArmTipError):
             t, e = arm_tip_errors(rows.get("/arm", []))
             out["arm_tip_error"] = error_table(t, e, met.intervals, ("e_x_mm", "e_y_mm", "e_z_mm", "e_norm_mm"))

@@ -82,6 +82,11 @@ def expand_disturbances(m: F.Mission, seed: int) -> list[tuple[str, ExternalForc
         elif isinstance(d, F.Gust):
             out.append((f"gust {i}", ExternalForce(force_I_n=np.array(d.force_n, float), point_B_m=np.zeros(3),
                                                   start_s=d.start_s, duration_s=d.duration_s, ramp_s=d.duration_s / 2)))
+        elif isinstance(d, F.RobustFlightPulls):
+            from aersom_twin.experiments.robust_flight import robust_flight_schedule
+
+            for k, pull in enumerate(robust_flight_schedule(np.random.default_rng(seed)).pulls):
+                out.append((f"robust-flight pull {k}", pull))
         else:  # random pulls: one per equal slot of the window, so they never overlap
             a, b = d.window_s
             slot = (b - a) / d.count
@@ -172,6 +177,7 @@ class MissionRunner:
         self._pending_dist: list[tuple[str, ExternalForce]] = []
         self.memory: dict = {}
         self._started_sinks: list = []
+        self._waiting = False
 
     # ------------------------------------------------------------------ queries
     @property
@@ -301,6 +307,11 @@ class MissionRunner:
         self._phase_i = i
         self._phase_t0 = self.t_s
         self._phase = executor(self.mission.phases[i])
+        at = self.mission.phases[i].at_s
+        if at is not None and self.t_s < at - 1e-9:
+            self._waiting = True  # hold the references until at_s
+            return
+        self._waiting = False
         self._event("phase_start")
         self._phase.enter(self._ctx(self.twin.sensors()))
 
@@ -320,7 +331,7 @@ class MissionRunner:
         """Ask the run to stop; it finishes (aborted) at the next tick (or now if paused/idle)."""
         self._abort_reason = reason
         with self._lock:
-            if self.status in ("paused", "idle") and self.twin is not None:
+            if self.status == "paused":
                 self._finish("aborted", reason)
 
     def step(self, n_ticks: int = 1) -> bool:
@@ -361,6 +372,14 @@ class MissionRunner:
             label, d = self._pending_dist.pop(0)
             self._event("disturbance", f"{label}: {np.round(d.force_I_n, 3).tolist()} N for {d.duration_s:.3f} s")
         self._record(state, sensors)
+        if self._waiting:
+            if self.t_s >= self.mission.phases[self._phase_i].at_s - 1e-9:
+                self._waiting = False
+                self._phase_t0 = self.t_s
+                self._event("phase_start")
+                self._phase.enter(self._ctx(sensors))
+            self._after_tick()
+            return
         res = self._phase.tick(self._ctx(sensors))
         if res is None and self.t_s - self._phase_t0 >= self._phase.timeout_s - 1e-9:
             spec = self.mission.phases[self._phase_i]
@@ -379,6 +398,9 @@ class MissionRunner:
             self._event("phase_end", res)
             self._finish("failed", f"phase {i} ({label}): {res}")
             return
+        self._after_tick()
+
+    def _after_tick(self) -> None:
         for s in self.sinks:
             s.on_tick(self.t_s)
         for cb in self.listeners:

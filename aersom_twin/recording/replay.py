@@ -1,0 +1,76 @@
+"""Replay: read a recording (finished or not), recompute the mission metrics from its rows and
+compare them with the metrics the run recorded; ``run_mission`` runs a mission with recording
+(the CLI, the dashboard and the benchmarks share it). Imports mission and recording.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Callable
+
+from aersom_twin.mission import LoadedMission, load_mission, load_mission_text
+from aersom_twin.mission.metrics import compute_metrics
+from aersom_twin.recording.reader import Recording
+
+MISSIONS_DIR = Path(__file__).resolve().parents[2] / "missions"
+JSON_TOPICS = ("/state", "/command", "/estimate", "/arm", "/events")
+
+
+def max_abs_difference(a: Any, b: Any) -> float:
+    """Largest |a - b| over matching numbers of two nested metric dicts (inf on a shape mismatch)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        if set(a) != set(b):
+            return math.inf
+        return max((max_abs_difference(a[k], b[k]) for k in a), default=0.0)
+    if isinstance(a, list) and isinstance(b, list):
+        if len(a) != len(b):
+            return math.inf
+        return max((max_abs_difference(x, y) for x, y in zip(a, b)), default=0.0)
+    if isinstance(a, bool) or isinstance(b, bool):
+        return 0.0 if a == b else math.inf
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)):
+        return abs(float(a) - float(b))
+    return 0.0 if a == b else math.inf
+
+
+def mission_of(rec: Recording) -> LoadedMission:
+    """The mission recorded in the file (its YAML attachment), without the scene-file check."""
+    text = rec.mission_yaml
+    if not text:
+        raise ValueError(f"{rec.path}: no mission.yaml attachment (not an aersom-twin recording?)")
+    return load_mission_text(text, f"{rec.path}:mission.yaml", ".", check_files=False)
+
+
+def replay(path: str | Path) -> dict:
+    """The replay report: recording facts, recomputed metrics, the recorded ones and their
+    largest difference (``metrics_max_abs_diff``; None when the run recorded no metrics)."""
+    rec = Recording.open(path)
+    lm = mission_of(rec)
+    metrics = compute_metrics(lm.mission, {t: rec.rows(t) for t in JSON_TOPICS})
+    recorded = rec.result
+    has_recorded = bool(rec.rows("/metrics")) or "aersom.result" in rec.metadata
+    diff = max_abs_difference(metrics, recorded["metrics"]) if has_recorded else None
+    return {
+        "recording": str(path), "mission": lm.mission.mission, "seed": rec.seed, "finished": rec.finished,
+        "status": recorded["status"], "reason": recorded["reason"], "sim_time_s": rec.duration_s,
+        "messages": len(rec.messages), "topics": {t: len(rec.topic_messages(t)) for t in rec.topics},
+        "metrics": metrics, "recorded_metrics": recorded["metrics"] if has_recorded else None,
+        "metrics_max_abs_diff": diff,
+    }
+
+
+def run_mission(mission: str | Path | LoadedMission, *, seed: int | None = None, out_dir: str | Path = "recordings",
+                record: bool = True, realtime: bool = False, progress: Callable | None = None,
+                path: str | Path | None = None, flush_interval_s: float = 1.0):
+    """Run a mission (file or loaded), recording it unless ``record`` is False; returns the
+    RunResult. Raises MissionError for an invalid file before anything is simulated."""
+    from aersom_twin.mission.runner import MissionRunner
+    from aersom_twin.recording.writer import McapRecorder
+
+    lm = mission if isinstance(mission, LoadedMission) else load_mission(mission)
+    sinks = (McapRecorder(out_dir, path=path, flush_interval_s=flush_interval_s),) if record else ()
+    return MissionRunner(lm, seed=seed, sinks=sinks, realtime=realtime).run(progress=progress)
+
+
+__all__ = ["MISSIONS_DIR", "max_abs_difference", "mission_of", "replay", "run_mission"]
