@@ -75,6 +75,24 @@ def arm_tip_errors(arm_rows: list[dict]) -> tuple[np.ndarray, np.ndarray]:
     return t, np.hstack([np.abs(e), np.linalg.norm(e, axis=1, keepdims=True)])
 
 
+def arm_target_phases(mission: F.Mission, events: list[dict], t: np.ndarray, e: np.ndarray) -> list[dict]:
+    """Per arm_target phase: its duration (start to success) and the tip error norm at its end (mm)."""
+    out, start = [], {}
+    for ev in events:
+        if not isinstance(mission.phases[ev["phase_index"]], F.ArmTarget):
+            continue
+        if ev["kind"] == "phase_start":
+            start[ev["phase_index"]] = ev["t_s"]
+        elif ev["kind"] == "phase_end" and ev["phase_index"] in start:
+            t0, t1 = start.pop(ev["phase_index"]), ev["t_s"]
+            sel = (t >= t0 - 1e-9) & (t <= t1 + 1e-9)
+            if not sel.any():
+                continue
+            out.append({"phase_index": ev["phase_index"], "phase": ev["phase"], "duration_s": t1 - t0,
+                        "ok": ev["detail"] == "ok", "final_error_mm": float(e[sel][-1, 3])})
+    return out
+
+
 def compute_metrics(mission: F.Mission, rows: dict[str, list[dict]]) -> dict:
     """Every metric the mission names, from its rows (``/state``, ``/command``, ``/arm``, ``/events``)."""
     out: dict = {}
@@ -85,6 +103,7 @@ def compute_metrics(mission: F.Mission, rows: dict[str, list[dict]]) -> dict:
         elif isinstance(met, F.ArmTipError):
             t, e = arm_tip_errors(rows.get("/arm", []))
             out["arm_tip_error"] = error_table(t, e, met.intervals, ("e_x_mm", "e_y_mm", "e_z_mm", "e_norm_mm"))
+            out["arm_targets"] = arm_target_phases(mission, rows.get("/events", []), t, e)
     phases = [r for r in rows.get("/events", []) if r["kind"] == "phase_end"]
     out["phases_completed"] = sum(1 for r in phases if r["detail"] == "ok")
     return out

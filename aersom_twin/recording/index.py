@@ -62,6 +62,7 @@ def _save(folder: Path, entries: dict[str, dict]) -> None:
     fd, tmp = tempfile.mkstemp(dir=folder, prefix=".index", suffix=".json")
     with os.fdopen(fd, "w") as f:
         json.dump({"recordings": rows}, f, indent=1)
+    os.chmod(tmp, 0o644)
     os.replace(tmp, folder / INDEX_NAME)  # atomic: a reader never sees half an index
 
 

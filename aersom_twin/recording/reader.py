@@ -189,7 +189,7 @@ def _read_indexed(path: str) -> Recording:
 
 def _read_streaming(path: str) -> Recording:
     """Every record up to the first damaged one (an unfinished file ends mid-chunk)."""
-    from mcap.records import Attachment, Channel, Footer, Message as McapMessage, Metadata, Schema
+    from mcap.records import Attachment, Channel, Footer, Header, Message as McapMessage, Metadata, Schema
     from mcap.stream_reader import StreamReader
 
     schemas: dict[int, tuple[str, dict]] = {}
@@ -198,10 +198,13 @@ def _read_streaming(path: str) -> Recording:
     metadata: dict[str, dict[str, str]] = {}
     attachments: dict[str, bytes] = {}
     finished = False
+    header = False
     with open(path, "rb") as f:
         try:
             for rec in StreamReader(f, skip_magic=False).records:
-                if isinstance(rec, Schema):
+                if isinstance(rec, Header):
+                    header = True
+                elif isinstance(rec, Schema):
                     schemas[rec.id] = (rec.name, json.loads(rec.data) if rec.data else {})
                 elif isinstance(rec, Channel):
                     channels[rec.id] = (rec.topic, rec.schema_id)
@@ -217,6 +220,8 @@ def _read_streaming(path: str) -> Recording:
                     finished = True
         except Exception:  # noqa: BLE001 - the truncated tail of a killed run
             pass
+    if not header:
+        raise ValueError(f"{path}: not an MCAP file (no header)")
     msgs.sort(key=lambda m: m.log_time_ns)  # stable: same order as the indexed read
     return Recording(path=path, finished=finished, messages=msgs, metadata=metadata, attachments=attachments)
 

@@ -1,0 +1,175 @@
+"""MCAP writer/reader on synthetic data: Foxglove messages validate against the official schemas
+they were written with, rows round-trip exactly, an unfinished file is read by the streaming
+fallback, the state-at-time API and the index."""
+
+import json
+import math
+import shutil
+
+import jsonschema
+import numpy as np
+import pytest
+
+from aersom_twin.geometry import matrix_from_quat, quat_from_matrix, rot_z
+from aersom_twin.interfaces import TwinState, VehiclePose
+from aersom_twin.mission.rows import SCHEMAS as ROW_SCHEMAS
+from aersom_twin.mission.rows import state_row
+from aersom_twin.recording import Recording, RecordingWriter, foxglove as fg, list_recordings
+
+START_NS = 1_765_000_000_123_456_789
+
+
+def synthetic_state(t: float, rng: np.random.Generator) -> TwinState:
+    R = rot_z(0.3 * t)
+    return TwinState(
+        t_s=t, vehicle=VehiclePose(p_IB=np.array([np.sin(t), np.cos(t), 1.5 + 0.01 * t]), R_IB=R,
+                                   v_IB=rng.standard_normal(3), omega_B=rng.standard_normal(3)),
+        rotor_speed_rad_s=400 + rng.standard_normal(6), eta_rad=0.1 * t, eta_rate_rad_s=0.1,
+        chamber_length_m=0.16 + 1e-3 * rng.standard_normal(3), chamber_pressure_kpa=-10 * rng.random(3),
+        arc=(1.0, 0.2, 0.1, 0.16), p_IS1=rng.standard_normal(3), R_IS1=np.eye(3), p_IE=rng.standard_normal(3),
+        R_IE=R, contact_force_I_n=np.zeros(3), external_wrench_B=rng.standard_normal(6), jammed=bool(t > 1),
+        gripper_opening_m=0.042, spindle_angle_rad=0.0, on_stand=False,
+    )
+
+
+def write_synthetic(path, n=400, finish=True, flush_every=None):
+    rng = np.random.default_rng(7)
+    w = RecordingWriter(path, start_ns=START_NS, flush_interval_s=1e9)
+    for name, topic in (("foxglove.FrameTransforms", "/tf"), ("foxglove.SceneUpdate", "/scene"),
+                        ("foxglove.PointCloud", "/cloud"), ("foxglove.PoseInFrame", "/target")):
+        w.add_channel(topic, name, fg.SCHEMAS[name])
+    w.add_channel("/state", *ROW_SCHEMAS["/state"])
+    w.add_metadata("aersom.run", {"mission": "synthetic", "seed": 3, "start_ns": START_NS, "start_utc": "2025-12-06"})
+    w.add_attachment("mission.yaml", "application/yaml", b"mission: synthetic\n")
+    ns0 = w.log_time_ns(0.0)
+    verts = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
+    faces = np.array([[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]])
+    w.write("/scene", 0.0, fg.scene_update([
+        fg.mesh_entity(ns0, "vehicle/hull", "vehicle", verts, faces, (0.2, 0.3, 0.4, 1.0)),
+        fg.primitive_entity(ns0, "scene/box", "box", (1, 2, 3), (0, 0, 0.5), (1, 0, 0, 0), (0.5, 0.5, 0.5, 1)),
+        fg.primitive_entity(ns0, "scene/cyl", "cylinder", (0.1, 0.1, 1), (1, 0, 0.5), (1, 0, 0, 0), (0.5, 0.5, 0.5, 1)),
+        fg.arrow_entity(ns0, "target/0", (0, 0, 1), (0, -1, 0), 0.1, (1, 0, 0, 1)),
+    ]))
+    cloud = rng.standard_normal((50, 3)).astype(np.float32)
+    w.write("/cloud", 0.0, fg.point_cloud(ns0, cloud))
+    w.write("/target", 0.0, fg.pose_in_frame(ns0, (0, 0, 1), (1, 0, 0, 0)))
+    states = []
+    for k in range(n):
+        t = k * 0.005
+        s = synthetic_state(t, rng)
+        states.append(s)
+        w.write("/state", t, state_row(s))
+        if k % 6 == 0:
+            poses = [("vehicle", s.vehicle.p_IB, quat_from_matrix(s.vehicle.R_IB)), ("arm_tip", s.p_IS1, np.array([1.0, 0, 0, 0]))]
+            w.write("/tf", t, fg.frame_transforms(w.log_time_ns(t), poses))
+        if flush_every and k % flush_every == flush_every - 1:
+            w.flush()
+    if finish:
+        w.finish()
+    else:
+        w.flush()
+        w._file.flush()
+    return states, cloud
+
+
+def test_foxglove_messages_validate_against_the_schema_they_were_written_with(tmp_path):
+    write_synthetic(tmp_path / "a.mcap", n=60)
+    rec = Recording.open(tmp_path / "a.mcap")
+    assert rec.finished
+    seen = set()
+    for m in rec.messages:
+        if m.schema_name.startswith("foxglove."):
+            # the schema stored in the file is the official one, and the message satisfies it strictly
+            assert m.schema == fg.SCHEMAS[m.schema_name]
+            jsonschema.validate(m.data, fg.strict_schema(m.schema))
+            seen.add(m.schema_name)
+    assert seen == {"foxglove.FrameTransforms", "foxglove.SceneUpdate", "foxglove.PointCloud", "foxglove.PoseInFrame"}
+
+
+def test_strict_schema_catches_misspelt_or_missing_fields():
+    strict = fg.strict_schema(fg.SCHEMAS["foxglove.FrameTransforms"])
+    good = fg.frame_transforms(START_NS, [("b", np.zeros(3), np.array([1.0, 0, 0, 0]))])
+    jsonschema.validate(good, strict)
+    bad = json.loads(json.dumps(good))
+    bad["transforms"][0]["rotation"]["W"] = bad["transforms"][0]["rotation"].pop("w")
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(bad, strict)
+    bad = json.loads(json.dumps(good))
+    bad["transforms"][0]["timestamp"]["nsec"] = 1_000_000_000
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(bad, strict)
+
+
+def test_official_schema_shapes():
+    s = fg.SCHEMAS
+    tf = s["foxglove.FrameTransforms"]["properties"]["transforms"]["items"]["properties"]
+    assert set(tf) == {"timestamp", "parent_frame_id", "child_frame_id", "translation", "rotation"}
+    ent = s["foxglove.SceneUpdate"]["properties"]["entities"]["items"]["properties"]
+    assert set(ent) >= {"timestamp", "frame_id", "id", "lifetime", "frame_locked", "metadata", "triangles", "cubes"}
+    tri = ent["triangles"]["items"]["properties"]
+    assert set(tri) == {"pose", "points", "color", "colors", "indices"}
+    pc = s["foxglove.PointCloud"]["properties"]
+    assert pc["data"] == {"type": "string", "contentEncoding": "base64"}
+    assert [v["title"] for v in pc["fields"]["items"]["properties"]["type"]["oneOf"]][7] == "FLOAT32"
+
+
+def test_round_trip_rows_transforms_and_cloud(tmp_path):
+    states, cloud = write_synthetic(tmp_path / "a.mcap", n=200)
+    rec = Recording.open(tmp_path / "a.mcap")
+    rows = rec.rows("/state")
+    assert rows == [state_row(s) for s in states]  # floats exactly (shortest round-trip text)
+    for m in rec.topic_messages("/state"):
+        jsonschema.validate(m.data, m.schema)
+        assert m.log_time_ns == START_NS + round(m.data["t_s"] * 1e9)
+    np.testing.assert_array_equal(fg.decode_point_cloud(rec.rows("/cloud")[0]), cloud)
+    tf0 = rec.rows("/tf")[1]["transforms"][0]
+    assert tf0["timestamp"] == {"sec": (START_NS + 30_000_000) // 10**9, "nsec": (START_NS + 30_000_000) % 10**9}
+    assert rec.mission_yaml == "mission: synthetic\n" and rec.seed == 3
+
+
+def test_state_at_time_and_body_poses_for_the_scrubber(tmp_path):
+    states, _ = write_synthetic(tmp_path / "a.mcap", n=200)
+    rec = Recording.open(tmp_path / "a.mcap")
+    s = rec.state_at(0.1234)  # sample-and-hold: the 0.120 s row
+    ref = states[24]
+    assert s.t_s == pytest.approx(0.12)
+    np.testing.assert_allclose(s.vehicle.p_IB, ref.vehicle.p_IB, rtol=0, atol=0)
+    np.testing.assert_allclose(s.vehicle.R_IB, ref.vehicle.R_IB, atol=1e-12)
+    assert rec.state_at(-5).t_s == 0.0 and rec.state_at(1e9).t_s == states[-1].t_s
+    poses = dict((n, (p, q)) for n, p, q in rec.body_poses_at(0.1234))
+    p, q = poses["vehicle"]  # /tf at 0.12 s (every 6th row)
+    np.testing.assert_allclose(p, states[24].vehicle.p_IB)
+    np.testing.assert_allclose(matrix_from_quat(q), states[24].vehicle.R_IB, atol=1e-12)
+
+
+def test_unfinished_file_is_read_by_streaming_fallback(tmp_path):
+    path = tmp_path / "killed.mcap"
+    states, _ = write_synthetic(path, n=400, finish=False, flush_every=100)
+    data = path.read_bytes()
+    # a killed writer leaves no summary/footer and possibly half a chunk: cut inside the tail
+    path.write_bytes(data + b"\x06\x10\x00")
+    rec = Recording.open(path)
+    assert not rec.finished
+    assert rec.rows("/state") == [state_row(s) for s in states]
+    assert rec.result["status"] == "unfinished"
+    # chopping anywhere loses at most the chunk it cuts (chunks hold 100 rows here)
+    counts = []
+    for frac in (0.99, 0.9, 0.75, 0.6):
+        path.write_bytes(data[: int(len(data) * frac)])
+        rows = Recording.open(path).rows("/state")
+        assert rows == [state_row(s) for s in states[: len(rows)]]
+        assert len(rows) % 100 == 0
+        counts.append(len(rows))
+    assert counts == sorted(counts, reverse=True) and counts[-1] < 400
+
+
+def test_index_lists_runs_and_refreshes(tmp_path):
+    write_synthetic(tmp_path / "20250101T000000.000Z_a.mcap", n=20)
+    shutil.copy(tmp_path / "20250101T000000.000Z_a.mcap", tmp_path / "20250101T000001.000Z_b.mcap")
+    (tmp_path / "junk.mcap").write_bytes(b"not an mcap")
+    rows = list_recordings(tmp_path)
+    assert [r["file"] for r in rows] == ["20250101T000000.000Z_a.mcap", "20250101T000001.000Z_b.mcap"]
+    assert rows[0]["mission"] == "synthetic" and rows[0]["status"] == "unfinished"  # synthetic: no result
+    assert math.isclose(rows[0]["duration_s"], 19 * 0.005)
+    idx = json.loads((tmp_path / "index.json").read_text())
+    assert len(idx["recordings"]) == 2
