@@ -74,10 +74,23 @@ class Dashboard:
                     log.exception("panel %s failed to build", name)
                     self.server.gui.add_markdown(f"**{name} unavailable**: see the server log.")
         self._stop = threading.Event()
+        if cfg.default_scene:
+            self._load_default_cloud()
         self.live.start()
         self.scene.start()
         self._ui_thread = threading.Thread(target=self._ui_loop, name="aersom-twin-ui", daemon=True)
         self._ui_thread.start()
+
+    def _load_default_cloud(self) -> None:
+        """The default scene shows the shipped sample capture of the blade, fitted."""
+        perception = self.panels.get("Perception")
+        if perception is None:
+            return
+        try:
+            perception.load_sample()
+            perception.start_fit()
+        except Exception:
+            log.exception("sample cloud not loaded")
 
     # ---- plumbing shared by panels ----------------------------------------------------------
     @property

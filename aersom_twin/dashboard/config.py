@@ -22,7 +22,7 @@ class ServeConfig:
     recordings_dir: Path = Path("recordings")
     scene_rate_hz: float = 30.0
     sim_tick_s: float = 0.01
-    max_lag_s: float = 0.25
+    max_lag_s: float = 1.0
     plot_rate_hz: float = 2.0
     plot_window_s: float = 10.0
     history_rate_hz: float = 25.0

@@ -257,8 +257,11 @@ class LiveTwin:
                 self.dropped_s += behind - self.tick_s
                 self._sim0 = twin.time_s + self.tick_s - (now - self._wall0)
                 behind = self.tick_s
+            if getattr(self.driver, "paused", False):
+                self._resync()  # a paused mission freezes the world; the clock does not run away
+                behind = 0.0
             if self.halted is None and behind > 0:
-                dt_phys = physics_dt(twin)
+                dt_phys = float(getattr(self.driver, "quantum_s", 0.0)) or physics_dt(twin)
                 n = int(behind / dt_phys + 1e-9)
                 if n > 0:
                     try:
@@ -278,9 +281,16 @@ class LiveTwin:
                         self._emit("error", f"The twin stopped ({self.halted}). Status ▸ Twin ▸ Reset twin starts a fresh one.")
                     self.steps += 1
                     if self.driver.done:
-                        name = self.driver.name
+                        finished = self.driver
                         self.driver = ManualDriver(self.twin)
-                        self._emit("info", f"{name} finished")
+                        on_done = getattr(finished, "on_done", None)
+                        if callable(on_done):
+                            try:
+                                on_done()
+                            except Exception:
+                                log.exception("driver on_done failed")
+                        else:
+                            self._emit("info", f"{finished.name} finished")
             if self.halted is not None:
                 self._resync()  # a held twin is not "behind"
             self.snapshot = self._take_snapshot(now, self._measure_rtf(now, twin.time_s))

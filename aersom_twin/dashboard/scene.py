@@ -36,7 +36,9 @@ def _per_body_parts(meshes) -> dict[str, list[tuple[tuple, np.ndarray, np.ndarra
     for body, geoms in items:
         by_color = groups.setdefault(body, {})
         for g in geoms:
-            if isinstance(g, tuple):
+            if isinstance(g, tuple) and len(g) == 3:
+                V, F, rgba = np.asarray(g[0]), np.asarray(g[1]), g[2]
+            elif isinstance(g, tuple):
                 mesh, rgba = g
                 V, F = np.asarray(mesh.vertices), np.asarray(mesh.faces)
             else:
@@ -88,6 +90,10 @@ class SceneSync:
             from aersom_twin.sim.meshes import body_meshes
 
             meshes = body_meshes(twin)
+        self.build_from(meshes)
+
+    def build_from(self, meshes) -> None:
+        """Replace the drawn bodies by ``meshes`` ({body: [GeomMesh | (V, F, rgba)]})."""
         with self._lock:
             for h in self._handles.values():
                 h.remove()
@@ -125,7 +131,7 @@ class SceneSync:
         while not self._stop.is_set():
             next_t += period
             try:
-                if self.live.twin is not self._built_for:
+                if not self.paused and self.live.twin is not self._built_for:
                     self.build(self.live.twin)
                 snap = self.live.snapshot
                 if not self.paused and snap.t_s != last_t_s:

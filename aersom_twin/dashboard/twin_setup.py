@@ -13,28 +13,42 @@ from aersom_twin.interfaces import FlightReference
 
 log = logging.getLogger("aersom_twin.dashboard")
 
-# Where the default scene puts the robot: 1.5 m up, beside the blade (the blade sits on +x).
-HOVER_P_IB = np.array([0.0, 0.0, 1.5])
+# Where the default scene puts the robot: beside the blade (its pitch axis at x = 1.0 m, z = 1.2 m,
+# suction side facing -x), the rotary joint (0.18 m under the hub) at blade height, the rotor
+# discs and the arm's reach (~0.6 m along x_B) well clear of it.
+HOVER_P_IB = np.array([0.0, 0.0, 1.38])
+
+
+def blade_mesh_I() -> tuple[np.ndarray, np.ndarray]:
+    """The lab blade (perception's procedural NACA blade at ``params.BLADE``): (V (N, 3) in I, F (M, 3))."""
+    from aersom_twin.dashboard import _perception as P
+
+    V, F = P.get("blade_mesh")()
+    return np.asarray(V, dtype=float), np.asarray(F, dtype=np.int64)
 
 
 def _blade_scene() -> tuple:
-    """The blade as a sim scene object, or () when this build has no blade model."""
+    """The blade as a static sim scene object (it collides as its convex hull)."""
+    from aersom_twin.sim.scene import SceneMesh
+
+    V, F = blade_mesh_I()
+    return (
+        SceneMesh(
+            name="blade",
+            vertices_m=tuple(map(tuple, V.tolist())),
+            faces=tuple(map(tuple, F.tolist())),
+            rgba=(0.82, 0.84, 0.88, 1.0),
+        ),
+    )
+
+
+def _arm_loop(seed: int = 0) -> Any | None:
+    """The soft-arm controller in its PID mode (what a mission uses by default: the EUPI
+    feed-forward modes need hysteresis models identified on the twin first)."""
     try:
-        from aersom_twin.sim import scene as sim_scene
+        from aersom_twin.control.arm import ArmController, ArmControllerConfig
 
-        blade = getattr(sim_scene, "default_blade", None)
-        return (blade(),) if callable(blade) else ()
-    except Exception:
-        log.exception("blade scene object unavailable")
-        return ()
-
-
-def _arm_loop() -> Any | None:
-    try:
-        from aersom_twin.control import arm as arm_control
-
-        make = getattr(arm_control, "ArmController", None)
-        return make() if make is not None else None
+        return ArmController(ArmControllerConfig(mode="pid"), rng=np.random.default_rng([seed, 2]))
     except Exception:
         log.exception("soft-arm controller unavailable")
         return None
@@ -46,9 +60,14 @@ class LiveSetup:
     def __init__(self, *, default_scene: bool = True) -> None:
         self.default_scene = default_scene
         self.scene_objects = _blade_scene() if default_scene else ()
+        self._scene_mesh = blade_mesh_I() if default_scene else None
         self.hover_p_IB = HOVER_P_IB.copy()
-        self.camera_position = (-2.2, -2.6, 2.4)
-        self.camera_look_at = (0.4, 0.0, 1.4)
+        self.camera_position = (-0.35, -1.75, 1.85)
+        self.camera_look_at = (0.5, 0.0, 1.25)
+
+    def scene_mesh_I(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The task objects as one mesh in I (what the synthetic camera sees), or None."""
+        return self._scene_mesh
 
     def make_twin(self) -> Any:
         from aersom_twin.control.flight import FlightController

@@ -3,11 +3,15 @@
 
 from __future__ import annotations
 
-from aersom_twin.dashboard.panels import manual, plots, status
+from aersom_twin.dashboard.panels import contacts, manual, missions, perception, plots, recordings, status
 
 TABS: list = [
+    ("Mission", "rocket", missions.MissionPanel),
     ("Manual", "hand-grab", manual.ManualPanel),
+    ("Perception", "cloud", perception.PerceptionPanel),
+    ("Contacts", "target", contacts.ContactsPanel),
     ("Plots", "chart-line", plots.PlotsPanel),
+    ("Recordings", "video", recordings.RecordingsPanel),
 ]
 
-__all__ = ["TABS", "manual", "plots", "status"]
+__all__ = ["TABS", "contacts", "manual", "missions", "perception", "plots", "recordings", "status"]

@@ -48,11 +48,11 @@ class StatusPanel:
         mission = self.dash.panels.get("Mission")
         path = getattr(mission, "recording_path", None) if mission is not None else None
         if path:
-            return f"🔴 **REC** `{path.name}`"
+            return f"● **REC** `{path.name}`"
         replay = getattr(rec, "replaying", None) if rec is not None else None
         if replay:
             return f"▶ replaying `{replay}`"
-        return "⚪ not recording"
+        return "○ not recording"
 
     def refresh(self) -> None:
         snap = self.dash.live.snapshot
@@ -70,9 +70,9 @@ class StatusPanel:
             f"**Mode** {snap.driver} &nbsp; {self.recording_text()}",
         ]
         if snap.diverged:
-            lines.append(f"⚠️ **Twin diverged**: {snap.diverged} (Twin ▸ Reset twin)")
+            lines.append(f"**Twin stopped**: {snap.diverged} (Twin ▸ Reset twin)")
         if snap.error:
-            lines.append(f"⚠️ last error: {snap.error}")
+            lines.append(f"last error: {snap.error}")
         text = "\n\n".join(lines)
         if text != self.text.content:
             self.text.content = text

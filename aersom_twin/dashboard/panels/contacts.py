@@ -1,0 +1,299 @@
+"""Contacts panel: contact points on the fitted surface.
+
+Click the drawn surface to add a point: the browser sends the click ray and the server raycasts
+it against the surface (``perception.SurfacePicker``: BVH hit refined on the NURBS), so the
+point and its normal are exact; the server time from receiving the click to the drawn point is
+measured and shown. List / delete points, draw 20 random ones (seeded), and turn the selection
+into a contact mission (approach + hold per point) saved as YAML in the missions folder or
+launched at once.
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from aersom_twin.dashboard import _perception as P
+
+log = logging.getLogger("aersom_twin.dashboard")
+
+
+def contact_mission_yaml(name: str, targets: list, *, start_m, standoff_m: float, speed_m_s: float,
+                         force_n: float, hold_s: float, end_effector: str, cloud_file: str | None,
+                         surface_file: str | None) -> str:
+    """Mission YAML (mission format) that approaches and holds each target in turn, then returns."""
+    lines = [
+        f"mission: {name}",
+        f"description: {len(targets)} contact point(s) picked on a fitted surface in the dashboard",
+        "robot:",
+        f"  end_effector: {end_effector}",
+        "  mount: flying",
+        f"  start: {{position_m: [{start_m[0]:.4f}, {start_m[1]:.4f}, {start_m[2]:.4f}]}}",
+    ]
+    if cloud_file or surface_file:
+        lines.append("scene:")
+        if cloud_file:
+            lines.append(f"  cloud: {cloud_file}")
+        if surface_file:
+            lines.append(f"  surface: {surface_file}")
+    lines.append("phases:")
+    for k, t in enumerate(targets):
+        p, n = np.asarray(t.p_I, float), np.asarray(t.n_I, float)
+        lines += [
+            f"  - type: approach",
+            f"    name: approach_{k + 1}",
+            f"    target: {{point_m: [{p[0]:.5f}, {p[1]:.5f}, {p[2]:.5f}], normal: [{n[0]:.5f}, {n[1]:.5f}, {n[2]:.5f}]}}",
+            f"    standoff_m: {standoff_m:g}",
+            f"    speed_m_s: {speed_m_s:g}",
+            f"    force_threshold_n: {force_n:g}",
+            f"  - {{type: hold_contact, name: hold_{k + 1}, duration_s: {hold_s:g}}}",
+        ]
+    lines.append("  - {type: return, name: return_home}")
+    return "\n".join(lines) + "\n"
+
+
+class ContactsPanel:
+    def __init__(self, dash: Any) -> None:
+        self.dash = dash
+        self.targets: list = []
+        self.latencies_ms: list[float] = []
+        self._lock = threading.Lock()
+        self._click_registered = False
+        gui = dash.server.gui
+        self.help = gui.add_markdown("Fit a surface (Perception tab), then click it in the scene.")
+        self.click_mode = gui.add_checkbox("Click on the surface adds a point", True)
+        self.latency_text = gui.add_markdown("")
+        self.select = gui.add_dropdown("Contact points", ("(none)",), initial_value="(none)")
+        self.delete_btn = gui.add_button("Delete selected", icon="trash")
+        self.clear_btn = gui.add_button("Clear all", icon="trash", color="red")
+        with gui.add_folder("Random points", expand_by_default=False):
+            self.n_random = gui.add_number("count", 20, min=1, max=200, step=1)
+            self.seed = gui.add_number("seed", 0, min=0, max=2**31 - 1, step=1)
+            self.random_btn = gui.add_button("Draw random points", icon="dice")
+        with gui.add_folder("Contact mission", expand_by_default=True):
+            self.m_name = gui.add_text("name", "contacts_blade")
+            self.m_ee = gui.add_dropdown("end effector", ("camera_probe", "gripper", "bolt_installer"), initial_value="camera_probe")
+            self.m_standoff = gui.add_number("standoff (m)", 0.10, min=0.0, max=2.0, step=0.01)
+            self.m_speed = gui.add_number("approach speed (m/s)", 0.05, min=0.005, max=1.0, step=0.005)
+            self.m_force = gui.add_number("contact force (N)", 1.0, min=0.1, max=100.0, step=0.1)
+            self.m_hold = gui.add_number("hold (s)", 1.0, min=0.1, max=60.0, step=0.1)
+            self.save_btn = gui.add_button("Save mission YAML", icon="device-floppy")
+            self.launch_btn = gui.add_button("Save and launch", icon="rocket", color="green")
+            self.mission_text = gui.add_markdown("")
+        self.points_handle = None
+        self.arrows_handle = None
+        self.selected_handle = None
+        self._wire()
+        self._register_click()
+
+    # ---- clicking ---------------------------------------------------------------------------
+    def _register_click(self) -> None:
+        scene = self.dash.server.scene
+        if self._click_registered:
+            return
+
+        @scene.on_click()
+        def _(event) -> None:
+            t0 = time.perf_counter()
+            try:
+                self.on_click(event, t0)
+            except Exception as exc:
+                log.exception("click failed")
+                self.dash.notify(event.client, "Contact point", f"{type(exc).__name__}: {exc}", level="error")
+
+        self._click_registered = True
+
+    def on_click(self, event, t0: float) -> None:
+        if not self.click_mode.value:
+            return
+        perception = self.dash.panels.get("Perception")
+        picker = perception.state.picker if perception is not None else None
+        if picker is None:
+            self.dash.notify(event.client, "Contact point", "No fitted surface yet: fit one in the Perception tab.",
+                             level="warning")
+            return
+        hit = picker.pick(np.asarray(event.ray_origin, float), np.asarray(event.ray_direction, float))
+        if hit is None:
+            return  # a click beside the surface (orbiting the camera, the robot...) adds nothing
+        with self._lock:
+            self.targets.append(hit.target())
+        self._redraw(select_last=True)
+        self.dash.server.flush()
+        dt_ms = 1000.0 * (time.perf_counter() - t0)
+        self.latencies_ms.append(dt_ms)
+        p = hit.p_I
+        self.latency_text.content = (
+            f"Added point {len(self.targets)} at ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m in **{dt_ms:.1f} ms** "
+            f"(server: raycast + draw; median of {len(self.latencies_ms)}: {np.median(self.latencies_ms):.1f} ms)."
+        )
+
+    def on_new_surface(self) -> None:
+        """Perception replaced (or removed) the surface: the old points no longer lie on it."""
+        with self._lock:
+            had = len(self.targets)
+            self.targets.clear()
+        self._redraw()
+        perception = self.dash.panels.get("Perception")
+        fitted = perception is not None and perception.state.picker is not None
+        self.help.content = ("Click the green surface in the scene to add a contact point." if fitted
+                             else "Fit a surface (Perception tab), then click it in the scene.")
+        if had:
+            self.mission_text.content = f"{had} point(s) cleared: the surface changed."
+
+    # ---- list -------------------------------------------------------------------------------
+    @staticmethod
+    def _label(k: int, t) -> str:
+        return f"#{k + 1} ({t.p_I[0]:.3f}, {t.p_I[1]:.3f}, {t.p_I[2]:.3f})"
+
+    def _redraw(self, *, select_last: bool = False) -> None:
+        scene = self.dash.server.scene
+        with self._lock:
+            targets = list(self.targets)
+        labels = tuple(self._label(k, t) for k, t in enumerate(targets)) or ("(none)",)
+        with self.dash.server.atomic():
+            self.select.options = labels
+            if select_last or self.select.value not in labels:
+                self.select.value = labels[-1]
+            for h in (self.points_handle, self.arrows_handle):
+                if h is not None:
+                    h.remove()
+            self.points_handle = self.arrows_handle = None
+            if targets:
+                P_I = np.array([t.p_I for t in targets], dtype=np.float32)
+                N_I = np.array([t.n_I for t in targets], dtype=np.float32)
+                self.points_handle = scene.add_point_cloud(
+                    "/contacts/points", points=P_I, colors=(255, 60, 20), point_size=0.018, point_shape="circle")
+                seg = np.stack([P_I, P_I + 0.08 * N_I], axis=1)
+                self.arrows_handle = scene.add_arrows(
+                    "/contacts/normals", points=seg, colors=(255, 90, 20), shaft_radius=0.003, head_radius=0.008,
+                    head_length=0.02)
+            self._draw_selected(targets)
+
+    def _selected_index(self) -> int | None:
+        m = re.match(r"#(\d+) ", str(self.select.value))
+        return int(m.group(1)) - 1 if m else None
+
+    def _draw_selected(self, targets: list) -> None:
+        if self.selected_handle is not None:
+            self.selected_handle.remove()
+            self.selected_handle = None
+        k = self._selected_index()
+        if k is not None and 0 <= k < len(targets):
+            self.selected_handle = self.dash.server.scene.add_icosphere(
+                "/contacts/selected", radius=0.014, color=(255, 220, 0), position=tuple(targets[k].p_I))
+
+    def _wire(self) -> None:
+        dash = self.dash
+        guarded = dash.guarded
+
+        @self.select.on_update
+        def _(event) -> None:
+            with self._lock:
+                targets = list(self.targets)
+            self._draw_selected(targets)
+
+        @self.delete_btn.on_click
+        @guarded("Delete contact point")
+        def _(event) -> None:
+            k = self._selected_index()
+            with self._lock:
+                if k is None or not 0 <= k < len(self.targets):
+                    return
+                del self.targets[k]
+            self._redraw()
+
+        @self.clear_btn.on_click
+        @guarded("Clear contact points")
+        def _(event) -> None:
+            with self._lock:
+                self.targets.clear()
+            self._redraw()
+
+        @self.random_btn.on_click
+        @guarded("Random contact points")
+        def _(event) -> None:
+            from aersom_twin.dashboard.app import UserError
+
+            perception = dash.panels.get("Perception")
+            st = perception.state if perception is not None else None
+            if st is None or st.fit is None:
+                raise UserError("No fitted surface yet: fit one in the Perception tab.")
+            rng = np.random.default_rng(int(self.seed.value))
+            new = P.get("random_contact_targets")(st.fit.surface, int(self.n_random.value), rng, st.p_IC, st.R_IC)
+            with self._lock:
+                self.targets.extend(new)
+            self._redraw(select_last=True)
+
+        @self.save_btn.on_click
+        @guarded("Contact mission")
+        def _(event) -> None:
+            path = self.save_mission()
+            dash.notify(event.client, "Contact mission", f"saved {path.name} in the missions folder.", level="success")
+
+        @self.launch_btn.on_click
+        @guarded("Contact mission")
+        def _(event) -> None:
+            from aersom_twin.dashboard.app import UserError
+            from aersom_twin.mission import MissionError, load_mission
+
+            missions = dash.panels.get("Mission")
+            if missions is None:
+                raise UserError("the Mission panel is not available")
+            if missions.busy:
+                raise UserError("A mission is running; abort it before launching another.")
+            path = self.save_mission()
+            try:
+                lm = load_mission(path)
+            except MissionError as exc:
+                raise UserError("\n".join(exc.errors[:5])) from exc
+            missions.rescan()
+            missions.launch(lm, client=event.client)
+
+    # ---- mission ----------------------------------------------------------------------------
+    def save_mission(self) -> Path:
+        """Write the contact mission (with the filtered cloud and the fitted surface beside it)."""
+        from aersom_twin.dashboard.app import UserError
+        from aersom_twin.mission import MissionError, load_mission_text
+
+        with self._lock:
+            targets = list(self.targets)
+        if not targets:
+            raise UserError("No contact points: click the surface or draw random points first.")
+        name = str(self.m_name.value).strip()
+        if not re.fullmatch(r"[A-Za-z0-9_\-]+", name):
+            raise UserError(f"mission name {name!r}: use letters, digits, _ and - only")
+        folder = Path(self.dash.cfg.missions_dir)
+        folder.mkdir(parents=True, exist_ok=True)
+        perception = self.dash.panels.get("Perception")
+        st = perception.state
+        cloud_file = surface_file = None
+        if st.fit is not None:
+            surface_file = f"{name}_surface.json"
+            st.fit.surface.save(folder / surface_file)
+        if st.cloud is not None:
+            cloud_file = f"{name}_cloud.ply"
+            P.get("save_ply")(st.cloud, folder / cloud_file)
+        start = np.asarray(self.dash.live.snapshot.state.vehicle.p_IB, float)
+        start[2] = max(start[2], 0.5)
+        text = contact_mission_yaml(
+            name, targets, start_m=start, standoff_m=float(self.m_standoff.value), speed_m_s=float(self.m_speed.value),
+            force_n=float(self.m_force.value), hold_s=float(self.m_hold.value), end_effector=str(self.m_ee.value),
+            cloud_file=cloud_file, surface_file=surface_file,
+        )
+        path = folder / f"{name}.yaml"
+        try:
+            load_mission_text(text, str(path), folder)
+        except MissionError as exc:
+            raise UserError("the generated mission does not validate:\n" + "\n".join(exc.errors[:5])) from exc
+        path.write_text(text)
+        self.mission_text.content = f"Saved `{path.name}`: {len(targets)} contact(s), {2 * len(targets) + 1} phases."
+        missions = self.dash.panels.get("Mission")
+        if missions is not None:
+            missions.rescan()
+        return path

@@ -1,0 +1,253 @@
+"""Mission panel: the mission files of the missions folder with their validation status (errors
+in words), launch / pause / resume / abort, the current phase and a progress bar, and a
+notification to every browser when a run ends.
+
+A launch builds the mission's own twin through ``mission.runner.MissionRunner`` (the same runner
+``aersom-twin run`` uses) with an ``McapRecorder`` sink, so every dashboard run is recorded like
+a headless one; the live loop then steps the runner in real time (``MissionDriver``). Only one
+mission runs at a time: a second launch is refused with a message, and a file with errors is
+refused before anything is touched.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from pathlib import Path
+from typing import Any
+
+log = logging.getLogger("aersom_twin.dashboard")
+
+
+def scan_missions(folder: Path) -> list[tuple[Path, Any, list[str]]]:
+    """[(path, LoadedMission or None, errors)] for every *.yaml / *.yml in ``folder``."""
+    from aersom_twin.mission import MissionError, load_mission
+
+    out = []
+    if not folder.is_dir():
+        return out
+    for p in sorted([*folder.glob("*.yaml"), *folder.glob("*.yml")]):
+        try:
+            out.append((p, load_mission(p), []))
+        except MissionError as exc:
+            out.append((p, None, list(exc.errors)))
+        except Exception as exc:  # unreadable file, bad encoding...
+            out.append((p, None, [f"{p.name}: {type(exc).__name__}: {exc}"]))
+    return out
+
+
+class MissionDriver:
+    """Steps a started ``MissionRunner`` from the live loop in its 5 ms ticks."""
+
+    def __init__(self, runner: Any, on_done) -> None:
+        from aersom_twin.mission.runner import TICK_S
+
+        self.runner = runner
+        self.quantum_s = TICK_S
+        self.name = f"mission {runner.mission.mission}"
+        self._on_done = on_done
+
+    def step(self, duration_s: float) -> None:
+        self.runner.step(max(1, int(round(duration_s / self.quantum_s))))
+
+    @property
+    def done(self) -> bool:
+        return self.runner.finished
+
+    @property
+    def paused(self) -> bool:
+        return self.runner.status == "paused"
+
+    def abort(self, reason: str) -> None:
+        self.runner.abort(reason)
+        if not self.runner.finished:
+            self.runner.step(1)  # the runner finishes an abort at its next tick
+
+    def on_done(self) -> None:
+        self._on_done(self.runner)
+
+    def extra(self) -> dict:
+        i, label = self.runner.current_phase
+        return {"phase": label, "phase_index": i, "progress": self.runner.progress, "status": self.runner.status}
+
+
+class MissionPanel:
+    def __init__(self, dash: Any) -> None:
+        self.dash = dash
+        self.folder = Path(dash.cfg.missions_dir)
+        self.runner: Any = None
+        self.recorder: Any = None
+        self.last_result: Any = None
+        self._launch_lock = threading.Lock()
+        gui = dash.server.gui
+        self.files: list[tuple[Path, Any, list[str]]] = []
+        self.select = gui.add_dropdown("Mission file", ("(none)",), initial_value="(none)")
+        self.validity = gui.add_markdown("")
+        with gui.add_folder("All files", expand_by_default=False):
+            self.table = gui.add_markdown("")
+        self.refresh_btn = gui.add_button("Rescan folder", icon="refresh")
+        self.launch_btn = gui.add_button("Launch", icon="rocket", color="green")
+        self.pause_btn = gui.add_button("Pause", icon="player-pause", disabled=True)
+        self.abort_btn = gui.add_button("Abort", icon="player-stop", color="red", disabled=True)
+        self.phase_text = gui.add_markdown("No mission running.")
+        self.progress = gui.add_progress_bar(0.0, animated=False)
+        self.result_text = gui.add_markdown("")
+        self._wire()
+        self.rescan()
+        dash.every(0.25, self.refresh)
+
+    # ---- state ------------------------------------------------------------------------------
+    @property
+    def busy(self) -> bool:
+        """A mission is running or paused on the live twin."""
+        return self.runner is not None and not self.runner.finished
+
+    @property
+    def recording_path(self) -> Path | None:
+        if self.busy and self.recorder is not None and self.recorder.path is not None:
+            return Path(self.recorder.path)
+        return None
+
+    def rescan(self) -> None:
+        self.files = scan_missions(self.folder)
+        names = tuple(p.name for p, _, _ in self.files) or ("(none)",)
+        current = self.select.value
+        self.select.options = names
+        self.select.value = current if current in names else names[0]
+        rows = ["| file | status |", "|---|---|"]
+        for p, lm, errors in self.files:
+            rows.append(f"| `{p.name}` | " + ("valid" if lm is not None else f"**{len(errors)} error(s)**") + " |")
+        self.table.content = "\n".join(rows) if self.files else f"No mission files in `{self.folder}`."
+        self._show_validity()
+
+    def _selected(self):
+        for p, lm, errors in self.files:
+            if p.name == self.select.value:
+                return p, lm, errors
+        return None, None, []
+
+    def _show_validity(self) -> None:
+        p, lm, errors = self._selected()
+        if p is None:
+            self.validity.content = f"No mission files in `{self.folder}`."
+        elif lm is not None:
+            m = lm.mission
+            phases = ", ".join(getattr(ph, "name", "") or ph.type for ph in m.phases)
+            self.validity.content = f"**valid**: `{m.mission}`, {len(m.phases)} phases ({phases}), seed {m.seed}."
+        else:
+            lines = "\n".join(f"- {e}" for e in errors[:8])
+            more = f"\n- … {len(errors) - 8} more" if len(errors) > 8 else ""
+            self.validity.content = f"**{p.name} has errors** (it cannot be launched):\n{lines}{more}"
+
+    # ---- actions ----------------------------------------------------------------------------
+    def _wire(self) -> None:
+        dash = self.dash
+        guarded = dash.guarded
+
+        @self.select.on_update
+        def _(event) -> None:
+            self._show_validity()
+
+        @self.refresh_btn.on_click
+        @guarded("Missions")
+        def _(event) -> None:
+            self.rescan()
+
+        @self.launch_btn.on_click
+        @guarded("Launch mission")
+        def _(event) -> None:
+            from aersom_twin.dashboard.app import UserError
+
+            self.rescan()  # validate what is on disk now
+            p, lm, errors = self._selected()
+            if p is None:
+                raise UserError(f"No mission file selected (folder `{self.folder}`).")
+            if lm is None:
+                raise UserError(f"{p.name} has errors and was not launched:\n" + "\n".join(errors[:5]))
+            self.launch(lm, client=event.client)
+
+        @self.pause_btn.on_click
+        @guarded("Pause mission")
+        def _(event) -> None:
+            with dash.control:
+                if not self.busy:
+                    return
+                if self.runner.status == "paused":
+                    self.runner.resume()
+                else:
+                    self.runner.pause()
+
+        @self.abort_btn.on_click
+        @guarded("Abort mission")
+        def _(event) -> None:
+            with dash.control:
+                if self.busy:
+                    self.runner.abort("aborted from the dashboard")
+
+    def launch(self, lm: Any, *, client=None) -> None:
+        """Start ``lm`` on a fresh twin, recorded to the recordings folder. Refused while a
+        mission runs; nothing of the live twin changes unless the runner started."""
+        from aersom_twin.dashboard.app import UserError
+        from aersom_twin.mission.runner import MissionRunner
+        from aersom_twin.recording import McapRecorder
+
+        if not self._launch_lock.acquire(blocking=False):
+            raise UserError("Another launch is starting; wait a moment.")
+        try:
+            if self.busy:
+                i, label = self.runner.current_phase
+                raise UserError(
+                    f"Mission `{self.runner.mission.mission}` is still {self.runner.status} (phase {i}: {label}); "
+                    "abort it or wait for it to end before launching another."
+                )
+            replay = self.dash.panels.get("Recordings")
+            if replay is not None:
+                replay.stop_replay()
+            recorder = McapRecorder(Path(self.dash.cfg.recordings_dir))
+            runner = MissionRunner(lm, sinks=(recorder,), realtime=True)
+            runner.start()  # builds the mission's twin (outside the control lock: the live twin keeps running)
+            with self.dash.control:
+                self.runner, self.recorder = runner, recorder
+                self.last_result = None
+                self.dash.live.replace_twin(runner.twin)
+                self.dash.live.set_driver(MissionDriver(runner, self._finished))
+            self.result_text.content = ""
+            self.dash.notify_all("Mission", f"`{lm.mission.mission}` launched; recording to {recorder.path.name}.",
+                                 level="info")
+        finally:
+            self._launch_lock.release()
+
+    def _finished(self, runner: Any) -> None:
+        """Called by the sim thread when the runner ends (completed, failed or aborted)."""
+        res = runner.result
+        self.last_result = res
+        level = "success" if res.status == "completed" else ("warning" if res.status == "aborted" else "error")
+        rec = Path(res.recording).name if res.recording else "no recording"
+        why = f": {res.reason}" if res.reason else ""
+        self.dash.notify_all(f"Mission {res.status}", f"`{res.mission}` {res.status}{why} after {res.sim_time_s:.1f} s "
+                             f"of sim time. Recording: {rec}.", level=level)
+        self.result_text.content = f"Last run: **{res.status}**{why} ({res.sim_time_s:.1f} s); recording `{rec}`."
+        recs = self.dash.panels.get("Recordings")
+        if recs is not None:
+            threading.Thread(target=recs.rescan_safe, daemon=True).start()
+
+    def refresh(self) -> None:
+        r = self.runner
+        if r is None:
+            return
+        busy = not r.finished
+        self.launch_btn.disabled = busy
+        self.pause_btn.disabled = not busy
+        self.abort_btn.disabled = not busy
+        label = "Resume" if r.status == "paused" else "Pause"
+        if self.pause_btn.label != label:
+            self.pause_btn.label = label
+        i, phase = r.current_phase
+        n = len(r.mission.phases)
+        text = (f"**{r.mission.mission}**: {r.status}, phase {i + 1}/{n} `{phase}`, t = {r.t_s:.1f} s"
+                if i >= 0 else f"**{r.mission.mission}**: {r.status}")
+        if text != self.phase_text.content:
+            self.phase_text.content = text
+        pct = round(100.0 * r.progress, 1)
+        if pct != self.progress.value:
+            self.progress.value = pct
