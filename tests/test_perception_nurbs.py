@@ -118,11 +118,11 @@ def test_fit_100k_under_one_second():
     rng = np.random.default_rng(4)
     X = true.evaluate(rng.uniform(0, 1, 100_000), rng.uniform(0, 1, 100_000)) + rng.normal(0, 5e-4, (100_000, 3))
     fit_surface(X[:2000])  # warm caches / imports
-    t = time.perf_counter()
-    fit = fit_surface(X)
-    dt = time.perf_counter() - t
+    t = time.process_time()  # CPU time of this process (all its threads): the fit's own cost,
+    fit = fit_surface(X)  # not the wait for the cores other jobs share (wall: benchmarks/bench_nurbs.py)
+    dt = time.process_time() - t
     assert fit.report.points_used == 100_000
-    assert dt < 2.0, dt  # budget 1 s alone (benchmarks/bench_nurbs.py); slack for the shared CI cores
+    assert dt < 1.0, dt
 
 
 def test_given_control_net_and_progress():

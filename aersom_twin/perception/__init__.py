@@ -18,6 +18,7 @@ Typical use (the dashboard's path)::
     p_IE_d, R_IE_d = target.end_effector_pose(depth_m=0.01)
 """
 
+from aersom_twin.perception._bench import nurbs_fit_100k_cpu_s, nurbs_fit_100k_s
 from aersom_twin.perception._blade import blade_mesh, blade_pose_I, blade_trimesh, naca4_section
 from aersom_twin.perception._camera import DepthCamera, DepthCapture
 from aersom_twin.perception._cloud import (
@@ -61,6 +62,8 @@ __all__ = [
     "load_cloud",
     "look_at",
     "naca4_section",
+    "nurbs_fit_100k_cpu_s",
+    "nurbs_fit_100k_s",
     "points_to_camera",
     "points_to_inertial",
     "random_contact_targets",

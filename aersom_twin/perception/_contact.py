@@ -151,18 +151,20 @@ class SurfacePicker:
         uv = (1.0 - b[0] - b[1]) * tri[0] + b[0] * tri[1] + b[1] * tri[2]
         # Newton on F(u, v, t) = p + R S(u, v) - o - t d
         R, p = self.R_IC, self.p_IC
+        srf = self.surface
+        S, Su, Sv = srf.point_derivatives(uv[0], uv[1])
         for _ in range(self.newton_steps):
-            S, Su, Sv = self.surface.derivatives(uv[:1], uv[1:])
-            Fv = p + R @ S[0] - o - t * d
-            J = np.stack([R @ Su[0], R @ Sv[0], -d], axis=1)
+            Fv = p + R @ S - o - t * d
+            J = np.stack([R @ Su, R @ Sv, -d], axis=1)
             try:
                 step = np.linalg.solve(J, -Fv)
             except np.linalg.LinAlgError:
                 break
             uv = np.clip(uv + step[:2], 0.0, 1.0)
             t += step[2]
-            if np.linalg.norm(step[:2]) < 1e-12:
+            S, Su, Sv = srf.point_derivatives(uv[0], uv[1])
+            if abs(step[0]) + abs(step[1]) < 1e-12:
                 break
-        S = self.surface.evaluate(uv[:1], uv[1:])[0]
-        n = self.surface.normals(uv[:1], uv[1:])[0]
+        n = np.cross(Su, Sv)
+        n /= np.linalg.norm(n)
         return PickHit(p_I=p + R @ S, n_I=R @ n, uv=uv, distance_m=float(t))

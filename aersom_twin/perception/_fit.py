@@ -31,6 +31,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as sla
+from scipy import ndimage
 
 from aersom_twin.perception._errors import CloudError
 from aersom_twin.perception._nurbs import NurbsSurface, SurfaceFrame, clamped_uniform_knots
@@ -116,8 +119,6 @@ def _choose_net(n_points: int, extent: tuple[float, float], cfg: FitConfig) -> t
 
 def _thin_plate(nu: int, nv: int):
     """Sparse matrix R with P^T R P = sum of squared second differences (uu, 2 uv, vv) of the net."""
-    import scipy.sparse as sp
-
     def d2(n):
         return sp.diags([np.ones(n - 2), -2.0 * np.ones(n - 2), np.ones(n - 2)], [0, 1, 2], shape=(n - 2, n))
 
@@ -136,9 +137,44 @@ def _thin_plate(nu: int, nv: int):
     return R.tocsc()
 
 
-def _coverage(uv: np.ndarray, res_u: int, res_v: int) -> np.ndarray:
-    from scipy import ndimage
+def _normal_equations(ku, kv, p: int, q: int, nu: int, nv: int, uv: np.ndarray, X: np.ndarray):
+    """A^T A (sparse, (nu nv)^2) and A^T X ((nu nv, 3)) of the tensor-product basis matrix A
+    without forming A: points are grouped by knot cell, whose (p+1)(q+1) basis values touch the
+    same control points, and each cell adds its small Gram block."""
+    from aersom_twin.perception._nurbs import basis_functions, find_span
 
+    su = find_span(ku, p, nu, uv[:, 0])
+    sv = find_span(kv, q, nv, uv[:, 1])
+    Nu, _ = basis_functions(ku, p, su, uv[:, 0])
+    Nv, _ = basis_functions(kv, q, sv, uv[:, 1])
+    k = (p + 1) * (q + 1)
+    T = (Nu[:, :, None] * Nv[:, None, :]).reshape(-1, k)
+    cell = (su - p) * (nv - q) + (sv - q)
+    order = np.argsort(cell, kind="stable")
+    cs = cell[order]
+    Ts, Xs = T[order], X[order]
+    bounds = np.flatnonzero(np.diff(cs)) + 1
+    starts = np.concatenate([[0], bounds])
+    ends = np.concatenate([bounds, [cs.size]])
+    cells = cs[starts]
+    G = np.empty((cells.size, k, k))
+    RHS = np.empty((cells.size, k, 3))
+    for m, (a, b) in enumerate(zip(starts, ends)):
+        t = Ts[a:b]
+        G[m] = t.T @ t
+        RHS[m] = t.T @ Xs[a:b]
+    iu0, iv0 = cells // (nv - q), cells % (nv - q)
+    local = (np.arange(p + 1)[:, None] * nv + np.arange(q + 1)[None, :]).reshape(-1)
+    idx = (iu0 * nv + iv0)[:, None] + local[None, :]  # (cells, k) global control indices
+    rows = np.repeat(idx, k, axis=1).reshape(-1)
+    cols = np.tile(idx, (1, k)).reshape(-1)
+    AtA = sp.coo_matrix((G.reshape(-1), (rows, cols)), shape=(nu * nv, nu * nv)).tocsc()
+    AtX = np.zeros((nu * nv, 3))
+    np.add.at(AtX, idx.reshape(-1), RHS.reshape(-1, 3))
+    return AtA, AtX
+
+
+def _coverage(uv: np.ndarray, res_u: int, res_v: int) -> np.ndarray:
     grid = np.zeros((res_u, res_v), dtype=bool)
     i = np.clip((uv[:, 0] * res_u).astype(int), 0, res_u - 1)
     j = np.clip((uv[:, 1] * res_v).astype(int), 0, res_v - 1)
@@ -207,24 +243,17 @@ def fit_surface(
     ku, kv = clamped_uniform_knots(nu, p), clamped_uniform_knots(nv, q)
     ones = np.ones((nu, nv))
 
-    import scipy.sparse as sp
-    import scipy.sparse.linalg as sla
-
     R = _thin_plate(nu, nv)
 
     def solve(uv_: np.ndarray) -> NurbsSurface:
-        proto = NurbsSurface(degree_u=p, degree_v=q, knots_u=ku, knots_v=kv,
-                             control_points=np.zeros((nu, nv, 3)), weights=ones, frame=frame)
-        A, _, _ = proto.basis_matrices(uv_[:, 0], uv_[:, 1], False)
-        AT = A.T.tocsr()
-        AtA = (AT @ A).tocsc()
+        AtA, AtX = _normal_equations(ku, kv, p, q, nu, nv, uv_, X)
         lam = cfg.smoothing * float(AtA.diagonal().mean())
         M = (AtA + lam * R).tocsc()
         try:
             lu = sla.splu(M)
         except RuntimeError as exc:  # singular: data cannot define the net
             raise CloudError(f"the cloud cannot determine a {nu} x {nv} control net ({exc})") from exc
-        P = lu.solve(np.asarray(AT @ X))
+        P = lu.solve(AtX)
         if not np.all(np.isfinite(P)):
             raise CloudError(f"the cloud cannot determine a {nu} x {nv} control net")
         return NurbsSurface(degree_u=p, degree_v=q, knots_u=ku, knots_v=kv,
@@ -235,11 +264,15 @@ def fit_surface(
     surf = solve(uv)
     for k in range(cfg.correction_iterations):
         say(0.05 + 0.8 * (k + 1) / stages, f"parameter correction {k + 1}/{cfg.correction_iterations}")
-        uv, _ = surf.closest_points(X, uv0=uv, iterations=cfg.foot_point_iterations)
+        uv = surf.closest_points(X, uv0=uv, iterations=cfg.foot_point_iterations, return_points=False)
         surf = solve(uv)
     say(0.9, "residuals")
-    uv, foot = surf.closest_points(X, uv0=uv, iterations=cfg.foot_point_iterations)
-    res = np.linalg.norm(X - foot, axis=1)
+    # distance to the tangent plane at the current foot-point estimate: the point-to-surface
+    # distance to first order (exact on a plane; the foot points are already corrected)
+    S, Su, Sv = surf.derivatives(uv[:, 0], uv[:, 1])
+    n = np.cross(Su, Sv)
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+    res = np.abs(np.einsum("ij,ij->i", X - S, n))
     cov_grid = _coverage(uv, cfg.coverage_resolution, cfg.coverage_resolution)
     surf = NurbsSurface(degree_u=p, degree_v=q, knots_u=ku, knots_v=kv, control_points=surf.control_points,
                         weights=ones, frame=frame, coverage=cov_grid)

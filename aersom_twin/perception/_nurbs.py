@@ -27,9 +27,11 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
+import scipy.sparse as sp
 
 from aersom_twin.perception._errors import SurfaceError
 
@@ -97,6 +99,40 @@ def basis_functions(
             den = knots[i + p + 1] - knots[i + 1]
             dN[:, k] -= p * lower[:, k] / np.where(den == 0.0, np.inf, den)
     return N, dN
+
+
+def _scalar_basis(knots: np.ndarray, p: int, n_ctrl: int, u: float) -> tuple[list, list, int]:
+    """Basis values and first derivatives at one u (plain Python floats; Piegl & Tiller A2.2/A2.3)."""
+    U = knots
+    span = int(np.searchsorted(U, u, side="right")) - 1
+    span = min(max(span, p), n_ctrl - 1)
+    N = [1.0] + [0.0] * p
+    left = [0.0] * (p + 1)
+    right = [0.0] * (p + 1)
+    lower = [1.0]
+    for j in range(1, p + 1):
+        left[j] = u - float(U[span + 1 - j])
+        right[j] = float(U[span + j]) - u
+        saved = 0.0
+        for r in range(j):
+            temp = N[r] / (right[r + 1] + left[j - r])
+            N[r] = saved + right[r + 1] * temp
+            saved = left[j - r] * temp
+        N[j] = saved
+        if j == p - 1:
+            lower = N[:p]
+    dN = [0.0] * (p + 1)
+    for k in range(p + 1):
+        i = span - p + k
+        if k >= 1:
+            den = float(U[i + p] - U[i])
+            if den != 0.0:
+                dN[k] += p * lower[k - 1] / den
+        if k <= p - 1:
+            den = float(U[i + p + 1] - U[i + 1])
+            if den != 0.0:
+                dN[k] -= p * lower[k] / den
+    return N, dN, span
 
 
 def _as_uv(u, v) -> tuple[np.ndarray, np.ndarray]:
@@ -200,7 +236,7 @@ class NurbsSurface:
     def control_net(self) -> tuple[int, int]:
         return int(self.control_points.shape[0]), int(self.control_points.shape[1])
 
-    @property
+    @cached_property
     def homogeneous(self) -> np.ndarray:
         """(nu, nv, 4) weighted control points [w P, w]."""
         return np.concatenate([self.control_points * self.weights[..., None], self.weights[..., None]], axis=2)
@@ -210,8 +246,6 @@ class NurbsSurface:
         """Sparse tensor-product basis: (A, A_u, A_v), CSR (M, nu*nv) with (p+1)(q+1) entries per
         row, A[m, i*nv + j] = N_i(u_m) M_j(v_m); A_u, A_v their u and v derivatives (None unless
         ``derivative``). ``A @ homogeneous.reshape(-1, 4)`` is the homogeneous point."""
-        import scipy.sparse as sp
-
         nu, nv = self.control_net
         p, q = self.degree_u, self.degree_v
         m = u.shape[0]
@@ -233,19 +267,54 @@ class NurbsSurface:
             return mat(Nu, Nv), None, None
         return mat(Nu, Nv), mat(dNu, Nv), mat(Nu, dNv)
 
+    def _homogeneous_sums(self, u: np.ndarray, v: np.ndarray, derivative: bool):
+        """sum N M Pw (and its u, v derivatives), (M, 4) each. Sparse products for many points,
+        a dense gather for a few (picking, Newton steps)."""
+        if u.shape[0] > 64:
+            A, A_u, A_v = self.basis_matrices(u, v, derivative)
+            Pw = self.homogeneous.reshape(-1, 4)
+            return A @ Pw, (A_u @ Pw if derivative else None), (A_v @ Pw if derivative else None)
+        nu, nv = self.control_net
+        p, q = self.degree_u, self.degree_v
+        su = find_span(self.knots_u, p, nu, u)
+        sv = find_span(self.knots_v, q, nv, v)
+        Nu, dNu = basis_functions(self.knots_u, p, su, u, derivative)
+        Nv, dNv = basis_functions(self.knots_v, q, sv, v, derivative)
+        iu = (su - p)[:, None] + np.arange(p + 1)[None, :]
+        iv = (sv - q)[:, None] + np.arange(q + 1)[None, :]
+        Pw = self.homogeneous[iu[:, :, None], iv[:, None, :]]  # (M, p+1, q+1, 4)
+        Aw = np.einsum("mk,ml,mklc->mc", Nu, Nv, Pw)
+        if not derivative:
+            return Aw, None, None
+        return Aw, np.einsum("mk,ml,mklc->mc", dNu, Nv, Pw), np.einsum("mk,ml,mklc->mc", Nu, dNv, Pw)
+
+    def point_derivatives(self, u: float, v: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(S, S_u, S_v), each (3,), at one (u, v): a scalar path (plain floats for the basis) for
+        interactive use, ~20x faster than the vectorised one on a single point."""
+        u = min(max(float(u), 0.0), 1.0)
+        v = min(max(float(v), 0.0), 1.0)
+        nu, nv = self.control_net
+        Nu, dNu, su = _scalar_basis(self.knots_u, self.degree_u, nu, u)
+        Nv, dNv, sv = _scalar_basis(self.knots_v, self.degree_v, nv, v)
+        patch = self.homogeneous[su - self.degree_u : su + 1, sv - self.degree_v : sv + 1]  # (p+1, q+1, 4)
+        Nu, dNu, Nv, dNv = np.array(Nu), np.array(dNu), np.array(Nv), np.array(dNv)
+        t = np.tensordot(patch, Nv, axes=([1], [0]))  # (p+1, 4)
+        tv = np.tensordot(patch, dNv, axes=([1], [0]))
+        Aw, Au, Av = Nu @ t, dNu @ t, Nu @ tv
+        w = Aw[3]
+        S = Aw[:3] / w
+        return S, (Au[:3] - Au[3] * S) / w, (Av[:3] - Av[3] * S) / w
+
     def evaluate(self, u, v) -> np.ndarray:
         """Points S(u, v): u, v (M,) in [0, 1] -> (M, 3) in ``frame``."""
         u, v = _as_uv(u, v)
-        A, _, _ = self.basis_matrices(u, v, False)
-        Sw = A @ self.homogeneous.reshape(-1, 4)
+        Sw, _, _ = self._homogeneous_sums(u, v, False)
         return Sw[:, :3] / Sw[:, 3:4]
 
     def derivatives(self, u, v) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(S, dS/du, dS/dv), each (M, 3), analytic (quotient rule on the homogeneous form)."""
         u, v = _as_uv(u, v)
-        A, A_u, A_v = self.basis_matrices(u, v, True)
-        Pw = self.homogeneous.reshape(-1, 4)
-        Aw, Au, Av = A @ Pw, A_u @ Pw, A_v @ Pw
+        Aw, Au, Av = self._homogeneous_sums(u, v, True)
         w = Aw[:, 3:4]
         S = Aw[:, :3] / w
         Su = (Au[:, :3] - Au[:, 3:4] * S) / w
@@ -275,9 +344,11 @@ class NurbsSurface:
 
     # -- closest points
     def closest_points(
-        self, points: np.ndarray, uv0: np.ndarray | None = None, iterations: int = 6, grid: int = 64
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Foot points of ``points`` (M, 3) on the surface: returns (uv (M, 2), S (M, 3)).
+        self, points: np.ndarray, uv0: np.ndarray | None = None, iterations: int = 6, grid: int = 64,
+        return_points: bool = True,
+    ):
+        """Foot points of ``points`` (M, 3) on the surface: returns (uv (M, 2), S (M, 3)), or uv
+        alone with ``return_points=False``.
 
         Start from ``uv0`` (M, 2) or the nearest of a grid x grid sample; then Gauss-Newton steps
         on |S(u, v) - x|^2, with (u, v) kept in [0, 1]^2."""
@@ -307,6 +378,8 @@ class NurbsSurface:
             dv = (a * gv_ - b * gu_) / det
             uv[:, 0] = np.clip(uv[:, 0] + du, 0.0, 1.0)
             uv[:, 1] = np.clip(uv[:, 1] + dv, 0.0, 1.0)
+        if not return_points:
+            return uv
         return uv, self.evaluate(uv[:, 0], uv[:, 1])
 
     # -- meshing

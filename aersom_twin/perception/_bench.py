@@ -1,0 +1,48 @@
+"""Performance figures of the perception pipeline for ``aersom-twin bench``: ``nurbs_fit_100k_s``
+(the DESIGN.md budget: fit 100k points in under 1 s). Imports the perception package only."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from aersom_twin.perception._fit import FitConfig, fit_surface
+from aersom_twin.perception._nurbs import bspline_surface
+
+
+def benchmark_cloud(n_points: int = 100_000, noise_m: float = 5e-4, seed: int = 0) -> np.ndarray:
+    """Scattered samples (n, 3) of a bumpy rational 0.4 x 0.3 m surface with Gaussian noise."""
+    rng = np.random.default_rng(seed)
+    nu, nv = 6, 5
+    g = np.stack(np.meshgrid(np.linspace(0, 0.4, nu), np.linspace(0, 0.3, nv), indexing="ij"), -1)
+    P = np.concatenate([g + rng.normal(0, 0.01, (nu, nv, 2)), rng.normal(0, 0.03, (nu, nv, 1))], -1)
+    s = bspline_surface(P, 3, 2, rng.uniform(0.7, 1.4, (nu, nv)))
+    X = s.evaluate(rng.uniform(0, 1, n_points), rng.uniform(0, 1, n_points))
+    return X + rng.normal(0.0, noise_m, X.shape)
+
+
+def nurbs_fit_100k_s(repeats: int = 3, config: FitConfig = FitConfig()) -> float:
+    """Best wall time (s) of ``fit_surface`` on 100k scattered noisy points (default config:
+    auto control net, here 40 x 40, one parameter correction)."""
+    X = benchmark_cloud(100_000)
+    fit_surface(X[:5000], config)  # warm-up (allocator, caches)
+    best = float("inf")
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fit_surface(X, config)
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def nurbs_fit_100k_cpu_s(repeats: int = 3, config: FitConfig = FitConfig()) -> float:
+    """Best CPU time (s, ``time.process_time``) of the same fit: its cost independent of how busy
+    the machine is (the wall figure above also includes waiting for a shared core)."""
+    X = benchmark_cloud(100_000)
+    fit_surface(X[:5000], config)
+    best = float("inf")
+    for _ in range(repeats):
+        t = time.process_time()
+        fit_surface(X, config)
+        best = min(best, time.process_time() - t)
+    return best
