@@ -1,0 +1,218 @@
+"""The mission runner on the real Twin with recording: short missions (sim time of a few seconds)
+so the file stays fast. Replay reproduces the metrics, equal seeds give equal recordings,
+failures/aborts end with a readable status and a finished, indexed file; SIGKILL leaves a file
+replay reads up to at most 2 s before the kill."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import jsonschema
+import numpy as np
+import pytest
+
+from aersom_twin.mission import load_mission_text
+from aersom_twin.mission.runner import MissionRunner
+from aersom_twin.recording import McapRecorder, Recording, foxglove as fg, list_recordings
+from aersom_twin.recording.replay import max_abs_difference, replay, run_mission
+
+ROOT = Path(__file__).resolve().parents[1]
+
+SHORT = """\
+mission: short_flight
+seed: 5
+robot: {mount: flying, start: {position_m: [0.05, 0.0, 1.5]}}
+disturbances:
+  - {kind: random_pulls, count: 2, window_s: [0.3, 1.3], force_n: [5, 10], duration_s: [0.1, 0.3]}
+phases:
+  - {type: hover, position_m: [0.0, 0.0, 1.5], duration_s: 0.8}
+  - {type: rotate, eta_deg: -10, tolerance_deg: 2, timeout_s: 3}
+  - {type: hover, at_s: 1.4, duration_s: 0.2}
+metrics:
+  - kind: pose_error_table
+    intervals: [{name: all, start_s: 0, end_s: 10}, {name: late, start_s: 1.0, end_s: 10}]
+"""
+
+
+def loaded(text=SHORT, name="t.yaml"):
+    return load_mission_text(text, name)
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rec")
+    res = run_mission(loaded(), out_dir=out)
+    return res, Recording.open(res.recording)
+
+
+def test_short_mission_completes_and_replay_reproduces_its_metrics(short_run):
+    res, rec = short_run
+    assert res.status == "completed", res.reason
+    assert res.sim_time_s >= 1.6 and res.metrics["phases_completed"] == 3
+    table = res.metrics["pose_error_table"]
+    assert table["all"]["samples"] > table["late"]["samples"] > 0
+    assert table["all"]["max"]["x_cm"] >= 4.9  # the 5 cm initial offset is in the table
+    rep = replay(res.recording)
+    assert rep["finished"] and rep["status"] == "completed"
+    assert rep["metrics"] == res.metrics and rep["metrics_max_abs_diff"] == 0.0
+
+
+def test_recording_content_rates_and_schemas(short_run):
+    res, rec = short_run
+    t_state = np.array([r["t_s"] for r in rec.rows("/state")])
+    assert np.allclose(np.diff(t_state), 0.005)  # 200 Hz
+    assert np.allclose(np.diff([r["t_s"] for r in rec.rows("/arm")]), 0.05)  # 20 Hz
+    tf = rec.topic_messages("/tf")
+    assert np.max(np.diff([m.log_time_ns for m in tf])) <= 1e9 / 30  # drawing poses at >= 30 Hz
+    bodies = {t["child_frame_id"] for t in tf[0].data["transforms"]}
+    assert {"vehicle", "arm_base"} <= bodies
+    scene = rec.rows("/scene")[0]
+    drawn = {e["frame_id"] for e in scene["entities"] if e["triangles"]}
+    assert "vehicle" in drawn and drawn <= bodies | {"world"}  # every mesh hangs on a /tf frame
+    validators = {}
+    for m in rec.messages:  # every message, with the schema stored beside it in the file
+        if m.schema_name not in validators:
+            if m.schema_name.startswith("foxglove."):
+                assert m.schema == fg.SCHEMAS[m.schema_name]
+            strict = fg.strict_schema(m.schema) if m.schema_name.startswith("foxglove.") else m.schema
+            validators[m.schema_name] = jsonschema.Draft202012Validator(strict)
+        validators[m.schema_name].validate(m.data)
+    assert len(validators) == 2 + 6  # /tf, /scene + the JSON channels (no cloud or targets here)
+    kinds = [e["kind"] for e in rec.rows("/events")]
+    assert kinds.count("phase_start") == 3 and kinds.count("disturbance") == 2 and kinds[-1] == "status"
+    assert rec.mission_yaml == SHORT and "aersom.params" in rec.metadata
+    assert json.loads(rec.metadata["aersom.params"]["json"])["MANIPULATOR"]["angle_limit_deg"] == 120.0
+    st = rec.state_at(1.0)
+    assert st.t_s == pytest.approx(1.0) and st.vehicle.p_IB.shape == (3,)
+
+
+def normalized(rec: Recording):
+    """Messages with log times and Foxglove timestamps relative to the run's start."""
+    def strip(x):
+        if isinstance(x, dict):
+            if set(x) == {"sec", "nsec"}:
+                return x["sec"] * 10**9 + x["nsec"] - rec.start_ns if x["sec"] > 10**6 else x
+            return {k: strip(v) for k, v in x.items()}
+        if isinstance(x, list):
+            return [strip(v) for v in x]
+        return x
+
+    return [(m.topic, m.log_time_ns - rec.start_ns, strip(m.data)) for m in rec.messages]
+
+
+def test_same_seed_same_recording_other_seed_other_pulls(short_run, tmp_path):
+    res, rec = short_run
+    time.sleep(0.01)
+    again = Recording.open(run_mission(loaded(), out_dir=tmp_path).recording)
+    assert again.start_ns != rec.start_ns
+    assert normalized(again) == normalized(rec)
+    other = run_mission(loaded(), seed=6, record=False)
+    assert max_abs_difference(other.metrics, res.metrics) > 0
+
+
+def test_timeout_fails_with_readable_reason_and_cli_exit_1(tmp_path):
+    text = ("mission: too_quick\nrobot: {mount: stand}\nphases:\n"
+            "  - {type: rotate, name: swing, eta_deg: 90, timeout_s: 0.3}\n")
+    path = tmp_path / "m.yaml"
+    path.write_text(text)
+    r = subprocess.run([sys.executable, "-m", "aersom_twin.cli", "run", str(path), "--out", str(tmp_path / "rec"),
+                        "--json"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 1, r.stderr
+    out = json.loads(r.stdout)
+    assert out["status"] == "failed" and out["reason"] == "phase 0 (swing): timed out after 0.3 s"
+    assert set(out) >= {"mission", "status", "reason", "sim_time_s", "wall_time_s", "realtime_factor", "recording",
+                        "metrics"}
+    assert abs(out["sim_time_s"] - 0.3) < 0.011 and "Traceback" not in r.stderr
+    idx = list_recordings(tmp_path / "rec")
+    assert [(e["status"], e["finished"]) for e in idx] == [("failed", True)]
+
+
+def test_runaway_simulation_aborts():
+    text = ("mission: shove\nrobot: {start: {position_m: [0, 0, 3]}}\n"
+            "disturbances: [{kind: pull, start_s: 0.0, duration_s: 3, force_n: [500, 0, 0], point_m: [0, 0, 0]}]\n"
+            "phases: [{type: hover, duration_s: 3}]\n")
+    res = run_mission(loaded(text), record=False)
+    assert res.status == "aborted" and res.reason.startswith("simulation diverged")
+
+
+def test_runner_api_for_the_dashboard():
+    seen = []
+    r = MissionRunner(loaded(), listeners=(lambda run: seen.append(run.progress),))
+    assert r.status == "idle" and r.progress == 0.0
+    r.start()
+    assert r.current_phase == (0, "hover")
+    r.step(40)
+    assert r.t_s == pytest.approx(0.2) and r.state.t_s == pytest.approx(0.2)
+    r.pause()
+    assert r.status == "paused" and r.step(10) and r.t_s == pytest.approx(0.2)
+    r.resume()
+    r.step(10)
+    assert r.t_s == pytest.approx(0.25)
+    assert seen == sorted(seen) and 0 < seen[-1] < 1
+    r.abort("operator stop")
+    assert not r.step(1) and r.status == "aborted" and r.result.reason == "operator stop"
+
+
+def _spawn(args, out):
+    return subprocess.Popen([sys.executable, "-m", "aersom_twin.cli", "run", *args, "--out", str(out), "--json",
+                             "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for_file(out, timeout=60):
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        files = list(Path(out).glob("*.mcap"))
+        if files:
+            return files[0]
+        time.sleep(0.05)
+    raise AssertionError("no recording appeared")
+
+
+LONG = ("mission: long_hover\nrobot: {mount: flying}\nphases:\n  - {type: hover, duration_s: 600}\n")
+
+
+def test_sigint_leaves_a_finished_indexed_file(tmp_path):
+    path = tmp_path / "long.yaml"
+    path.write_text(LONG)
+    p = _spawn([str(path)], tmp_path / "rec")
+    _wait_for_file(tmp_path / "rec")
+    time.sleep(1.5)
+    p.send_signal(signal.SIGINT)
+    stdout, stderr = p.communicate(timeout=60)
+    assert p.returncode == 1
+    out = json.loads(stdout)
+    assert out["status"] == "aborted" and out["reason"] == "interrupted (SIGINT)"
+    rec = Recording.open(out["recording"])
+    assert rec.finished and rec.result["status"] == "aborted"
+    idx = list_recordings(tmp_path / "rec")
+    assert idx[0]["status"] == "aborted" and idx[0]["finished"]
+
+
+def test_sigkill_leaves_a_file_readable_up_to_2s_before_the_kill(tmp_path):
+    path = tmp_path / "long.yaml"
+    path.write_text(LONG)
+    p = _spawn([str(path), "--realtime"], tmp_path / "rec")
+    f = _wait_for_file(tmp_path / "rec")
+    time.sleep(4.0)
+    kill_ns = time.time_ns()
+    p.send_signal(signal.SIGKILL)
+    p.wait(timeout=30)
+    rec = Recording.open(f)
+    assert not rec.finished
+    assert rec.rows("/state"), "nothing readable"
+    lag_s = (kill_ns - rec.last_log_time_ns) / 1e9
+    assert lag_s <= 2.0, lag_s
+    assert [e["finished"] for e in list_recordings(tmp_path / "rec")] == [False]
+
+
+def test_stand_arm_mission_ships_and_completes(tmp_path):
+    res = run_mission(ROOT / "missions" / "stand_arm_tracking.yaml", out_dir=tmp_path)
+    assert res.status == "completed", res.reason
+    targets = res.metrics["arm_targets"]
+    assert [t["ok"] for t in targets] == [True, True] and all(t["final_error_mm"] < 4.0 for t in targets)
+    assert replay(res.recording)["metrics_max_abs_diff"] == 0.0
+    assert os.path.getsize(res.recording) > 0
