@@ -107,8 +107,17 @@ def test_twenty_blade_targets(blade_targets):
 def test_unreachable_axis_is_flagged_and_top_task_still_holds():
     # eta forced to 0 (arm horizontal) but the tool must point 60 deg down: beyond the arm's bend
     a = np.array([math.cos(math.radians(60)), 0.0, -math.sin(math.radians(60))])
+    loose = RedundancyConfig(enforce_workspace=False)
+    s = resolve_whole_body(np.array([1.0, 0.0, 1.0]), a, eta_d_rad=0.0, config=loose)
+    assert not s.reachable and any("outside the soft-arm workspace" in r for r in s.reasons)
+    assert s.position_error_m < 1e-3 and s.axis_error_deg < 0.5
+    # enforced workspace (default): the tip saturates, the rotary joint / attitude give way instead
+    from aersom_twin.arm import lengths_admissible
+
     s = resolve_whole_body(np.array([1.0, 0.0, 1.0]), a, eta_d_rad=0.0)
-    assert not s.reachable and any("workspace" in r for r in s.reasons)
+    assert not s.reachable and any("saturated" in r for r in s.reasons)
+    assert any("rotary" in r or "roll/pitch/yaw" in r for r in s.reasons)
+    assert lengths_admissible(s.chamber_lengths_m, tol_m=1e-6)
     assert s.position_error_m < 1e-3 and s.axis_error_deg < 0.5
     # with the rotary joint free to follow (default eta from the axis) it is reachable
     s2 = resolve_whole_body(np.array([1.0, 0.0, 1.0]), a)

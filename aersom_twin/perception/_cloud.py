@@ -39,6 +39,10 @@ class PointCloud:
     def __len__(self) -> int:
         return int(self.points.shape[0])
 
+    def __array__(self, dtype=None, copy=None) -> np.ndarray:
+        """``np.asarray(cloud)`` is the (N, 3) points."""
+        return np.asarray(self.points, dtype=dtype)
+
     @staticmethod
     def from_array(points: np.ndarray, colors: np.ndarray | None = None, **kw) -> "PointCloud":
         X = validate_points(points)

@@ -120,6 +120,12 @@ class RedundancyConfig:
     position_tol_m: float = 1e-3  # top task met: 1 mm ...
     axis_tol_deg: float = 0.5  # ... and 0.5 deg
     lower_tol: float = 1e-3  # attitude (rad), eta (rad) met to this
+    # The tip task is the lowest priority, so a target that needs more bend than the arm has
+    # would push the tip out of its workspace. With ``enforce_workspace`` the tip is then
+    # saturated (chamber lengths clipped to their range, tip frozen there, as in saturation-in-
+    # the-null-space schemes) and the solve repeated: the top task then takes the rotary joint
+    # and the vehicle attitude, and ``reasons`` says which lower task gave way.
+    enforce_workspace: bool = True
     fd_step: float = 1e-6
     manipulator: ManipulatorParams = field(default_factory=lambda: MANIPULATOR)
     arm: SoftArmParams = field(default_factory=lambda: SOFT_ARM)
@@ -208,6 +214,33 @@ def default_eta(axis_I: np.ndarray, cfg: RedundancyConfig = RedundancyConfig()) 
     return float(np.clip(math.atan2(-a_B[2], a_B[0]), -lim, lim))
 
 
+def _iterate(q, p_d, a_d, rpy_d, eta_d, tip_nom, cfg: RedundancyConfig, free: np.ndarray):
+    """Closed-loop Eq.SNP.3 (Gauss-Newton steps, |dq| capped) until the step vanishes. ``free``
+    (10,) 1/0 selects the variables that may move (0 freezes a saturated one)."""
+    B = np.asarray(cfg.weights, dtype=float)
+    S = free.astype(float)
+    it = 0
+    for it in range(1, cfg.max_iterations + 1):
+        x1 = task1_value(q, cfg)
+        e1 = np.concatenate([p_d - x1[:3], a_d - x1[3:]])
+        J1, J2, J3, J4 = (J * S[None, :] for J in task_jacobians(q, cfg))
+        tasks = [
+            Task(J1, e1, B),
+            Task(J2, rpy_d - q[IDX_RPY], B),
+            Task(J3, np.array([eta_d - q[IDX_ETA]]), B),
+            Task(J4, tip_nom - q[IDX_TIP], B),
+        ]
+        dq, _ = snp_velocity(tasks, N_Q, cfg.rtol)
+        dq *= S
+        m = np.abs(dq).max()
+        if m > cfg.max_step:
+            dq *= cfg.max_step / m
+        q = q + dq
+        if m < 1e-10:
+            break
+    return q, it
+
+
 def resolve_whole_body(
     p_IE_d: np.ndarray,
     axis_I_d: np.ndarray,
@@ -234,25 +267,18 @@ def resolve_whole_body(
         q[IDX_P] = p_d - end_effector_fk(q, cfg)[:3, 3]
     else:
         q = np.array(q0, dtype=float).reshape(N_Q)
-    B = np.asarray(cfg.weights, dtype=float)
-    it = 0
-    for it in range(1, cfg.max_iterations + 1):
-        x1 = task1_value(q, cfg)
-        e1 = np.concatenate([p_d - x1[:3], a_d - x1[3:]])
-        J1, J2, J3, J4 = task_jacobians(q, cfg)
-        tasks = [
-            Task(J1, e1, B),
-            Task(J2, rpy_d - q[IDX_RPY], B),
-            Task(J3, np.array([eta_d - q[IDX_ETA]]), B),
-            Task(J4, tip_nom - q[IDX_TIP], B),
-        ]
-        dq, _ = snp_velocity(tasks, N_Q, cfg.rtol)
-        m = np.abs(dq).max()
-        if m > cfg.max_step:
-            dq *= cfg.max_step / m
-        q = q + dq
-        if m < 1e-10:
-            break
+    q, it = _iterate(q, p_d, a_d, rpy_d, eta_d, tip_nom, cfg, np.ones(N_Q))
+    saturated = False
+    if cfg.enforce_workspace and not lengths_admissible(inverse_kinematics(q[IDX_TIP], cfg.arm), cfg.arm, tol_m=1e-6):
+        from aersom_twin.arm import forward_kinematics
+
+        lengths = np.clip(inverse_kinematics(q[IDX_TIP], cfg.arm), cfg.arm.chamber_length_min_m, cfg.arm.chamber_length_max_m)
+        q[IDX_TIP] = forward_kinematics(lengths, cfg.arm)[1]
+        free = np.ones(N_Q)
+        free[IDX_TIP] = 0.0
+        q, it2 = _iterate(q, p_d, a_d, rpy_d, eta_d, tip_nom, cfg, free)
+        it += it2
+        saturated = True
     T = end_effector_fk(q, cfg)
     pos_err = float(np.linalg.norm(T[:3, 3] - p_d))
     ax_err = math.degrees(math.acos(float(np.clip(np.dot(T[:3, 2], a_d), -1.0, 1.0))))
@@ -271,6 +297,8 @@ def resolve_whole_body(
         reasons.append("rotary angle beyond its limit")
     if not lengths_admissible(lengths, cfg.arm, tol_m=1e-6):
         reasons.append("arm tip outside the soft-arm workspace (chamber lengths out of range)")
+    elif saturated:
+        reasons.append("soft-arm tip saturated at its workspace boundary")
     R_IB = matrix_from_rpy(*q[IDX_RPY])
     return WholeBodySolution(
         p_IB_d=q[IDX_P].copy(),
