@@ -165,6 +165,9 @@ def table_exp1(
 
 
 # ----------------------------------------------------------------------------- one run
+LOST_POSITION_M = 1.0  # a flight test is stopped (crash) beyond 1 m from the point or 60 deg tilt
+LOST_TILT_DEG = 60.0
+
 def fly(schedule: RobustFlightSchedule, controller_config: FlightControllerConfig, seed: int, record_hz: float = 100.0) -> dict:
     """Fly the schedule on the twin; returns time series (numpy arrays): ``t_s``, ``e_p_I_m``
     (N, 3), ``e_rpy_rad`` (N, 3), ``eta_rad``, ``ext_wrench_B`` (N, 6) ground truth,
@@ -212,8 +215,8 @@ def fly(schedule: RobustFlightSchedule, controller_config: FlightControllerConfi
         eta[k] = st.eta_rad
         W_ext[k] = st.external_wrench_B
         k_done = k + 1
-        if np.linalg.norm(e_p[k]) > 5.0:
-            diverged = f"vehicle left the test volume at t = {t[k]:.2f} s"
+        if np.linalg.norm(e_p[k]) > LOST_POSITION_M or st.vehicle.R_IB[2, 2] < math.cos(math.radians(LOST_TILT_DEG)):
+            diverged = f"lost control at t = {t[k]:.2f} s (|e_p| {np.linalg.norm(e_p[k]):.2f} m, tilt {math.degrees(math.acos(max(-1.0, min(1.0, st.vehicle.R_IB[2, 2])))):.0f} deg)"
             break
     wall = time.perf_counter() - t_wall
     sl = slice(0, k_done)

@@ -43,10 +43,12 @@ class FlightControllerConfig:
     N m s/rad); ``ke_diag`` (6,) K_e (1/s). ``use_estimator`` False: W_e_hat is still computed
     (for plots) but not fed back. ``use_coupling_model`` False: W_m = 0 in the control law and in
     the estimator (the estimator then absorbs the coupling). ``wrench_source`` of the estimator:
-    "command" (the allocated wrench, as on the paper's robot: actuator errors such as the thrust
-    lost to motor lag on a jittering command land in W_e_hat and are compensated) or "telemetry"
-    (A Omega^2 of the ESC speeds: a cleaner external-wrench estimate, but those actuator errors
-    are then left to the PD; on the twin with mocap noise this leaves a -0.3 cm height bias).
+    "telemetry" (A Omega^2 of the ESC speeds: the wrench that really acted, so W_e_hat is the
+    external wrench; with "command", the allocated wrench, the 40 ms motor lag of the tilted
+    rotors during attitude motion shows up as a spurious lateral force of the size of a wire
+    pull). With telemetry the mean thrust the motors lose on a jittering command (thrust is
+    Omega^2 of a low-passed Omega) is not an external wrench; ``actuator_bias_tau_s`` low-passes
+    (allocated - telemetry) wrench and adds it to the command (else a -0.3 cm height bias).
     ``eta_accel_filter_tau_s``: low pass on the differentiated encoder rate."""
 
     rate_hz: float = FLIGHT_CONTROL.rate_hz
@@ -57,7 +59,10 @@ class FlightControllerConfig:
     manipulator: ManipulatorParams = field(default=MANIPULATOR)
     use_estimator: bool = True
     use_coupling_model: bool = True
-    wrench_source: str = "command"
+    wrench_source: str = "telemetry"
+    # assumed: 2 s, far slower than the 40 ms motors and the attitude loop, so only the mean
+    # deficit (not the dynamics) of the rotors is corrected; 0 disables.
+    actuator_bias_tau_s: float = 2.0
     # assumed: 20 ms keeps the servo's 0.2 s acceleration ramp (params.MANIPULATOR) and removes
     # the encoder's step-to-step quantisation noise.
     eta_accel_filter_tau_s: float = 0.020
@@ -110,6 +115,7 @@ class FlightController:
         self._eta_accel = 0.0
         self._W_m_prev = np.zeros(6)
         self._W_alloc_prev = np.zeros(6)
+        self._act_bias = np.zeros(6)
         self.last: FlightDiagnostics | None = None
         if self.log is not None:
             self.log.clear()
@@ -167,13 +173,20 @@ class FlightController:
         # external wrench estimate with the wrench that acted over the last period
         if c.wrench_source == "telemetry":
             W_c_meas = self._A @ np.square(np.asarray(sensors.rotor_speed_rad_s, dtype=float))
+            if c.actuator_bias_tau_s > 0 and self.last is not None:
+                a_b = dt / (c.actuator_bias_tau_s + dt)
+                self._act_bias += a_b * (self._W_alloc_prev - W_c_meas - self._act_bias)
         else:
             W_c_meas = self._W_alloc_prev
-        W_e_hat = self.estimator.update(dt, v, R, w, W_c_meas, self._W_m_prev)
-
-        # coupling wrench of Eq.FlightControl.0 at the commanded accelerations
         if c.use_coupling_model:
             kin = manipulator_kinematics(eta, eta_rate, self._eta_accel, c.manipulator)
+            P_rel = c.manipulator.mass_kg * (R @ (cross(w, kin.p_cm_B) + kin.dp_cm_B))
+        else:
+            kin, P_rel = None, None
+        W_e_hat = self.estimator.update(dt, v, R, w, W_c_meas, self._W_m_prev, P_rel)
+
+        # coupling wrench of Eq.FlightControl.0 at the commanded accelerations
+        if kin is not None:
             W_m = coupling_wrench_B(kin, w, dw_star, a_star, g_B, c.manipulator)
         else:
             W_m = np.zeros(6)
@@ -184,6 +197,7 @@ class FlightController:
         W_cmd[3:] = self._J * dw_star + cross(w, self._J * w) - W_m[3:]
         if c.use_estimator:
             W_cmd -= W_e_hat
+        W_cmd += self._act_bias
         if not math.isfinite(float(W_cmd.sum())):
             raise ValueError(f"non-finite commanded wrench at t={t}: {W_cmd!r}")
         # inverse allocation: exact A^-1 W inside the rotor box, else the bounded solve of Allocation

@@ -74,15 +74,23 @@ class WrenchEstimator:
         omega_B: np.ndarray,
         wrench_c_B: np.ndarray,
         wrench_m_B: np.ndarray,
+        momentum_m_rel_I: np.ndarray | None = None,
     ) -> np.ndarray:
         """Advance by ``dt_s``. ``v_IB`` (3,) in I, ``R_IB`` (3, 3), ``omega_B`` (3,) in B: the
         current (measured) twist; ``wrench_c_B``/``wrench_m_B`` (6,) in B: control and coupling
-        wrenches during the last period. Returns the estimate (6,) in B."""
+        wrenches during the last period. ``momentum_m_rel_I`` (3,) in I: the manipulator's linear
+        momentum relative to B's motion, m_m R_IB (w x p_cm + dp_cm). When given, the linear part
+        observes the whole robot's momentum m_s v_IB + that, whose rate is R_IB F_c - m_s g e_3 +
+        F_e exactly, so F_m (which is minus the rate of that relative momentum) drops out and no
+        acceleration is needed; otherwise F_m of ``wrench_m_B`` is integrated. Returns the
+        estimate (6,) in B."""
         if not dt_s > 0.0:
             raise ValueError(f"dt_s must be positive, got {dt_s!r}")
         R = np.asarray(R_IB, dtype=float)
         w = np.asarray(omega_B, dtype=float)
         lin = self._m * np.asarray(v_IB, dtype=float)
+        if momentum_m_rel_I is not None:
+            lin = lin + np.asarray(momentum_m_rel_I, dtype=float)
         Jw = self._J * w
         self._R = R
         if not self._started:
@@ -92,7 +100,7 @@ class WrenchEstimator:
         Wc = np.asarray(wrench_c_B, dtype=float)
         Wm = np.asarray(wrench_m_B, dtype=float)
         # model part of the momentum rate (everything except W_e), with the previous estimate
-        rhs_lin = R @ (Wc[:3] + Wm[:3]) - self._weight_I
+        rhs_lin = R @ (Wc[:3] if momentum_m_rel_I is not None else Wc[:3] + Wm[:3]) - self._weight_I
         rhs_ang = Wc[3:] + Wm[3:] - cross(w, Jw)
         self._int_lin += dt_s * (rhs_lin + self._F_I)
         self._int_ang += dt_s * (rhs_ang + self._tau_B)
