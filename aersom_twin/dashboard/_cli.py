@@ -21,6 +21,7 @@ def _serve(args: argparse.Namespace) -> int:
             missions_dir=Path(args.missions),
             recordings_dir=Path(args.recordings),
             default_scene=not args.empty,
+            max_upload_bytes=int(args.max_upload_mb * 2**20),
         )
     except ValueError as exc:
         return fail(str(exc))
@@ -55,4 +56,5 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--missions", default="missions", metavar="DIR", help="mission YAML folder")
     p.add_argument("--recordings", default="recordings", metavar="DIR", help="MCAP recordings folder")
     p.add_argument("--empty", action="store_true", help="start without the default blade scene")
+    p.add_argument("--max-upload-mb", type=float, default=20.0, metavar="MB", help="largest point-cloud upload (default 20)")
     p.set_defaults(handler=_serve)

@@ -34,5 +34,7 @@ class ServeConfig:
     def __post_init__(self) -> None:
         if not 0 < self.port < 65536:
             raise ValueError(f"port must be 1..65535, got {self.port}")
+        if not 0 < self.max_upload_bytes <= 48 * 2**20:
+            raise ValueError("max_upload_bytes must be in (0, 48 MiB] (viser's websocket carries 50 MiB)")
         if self.scene_rate_hz <= 0 or self.sim_tick_s <= 0:
             raise ValueError("scene_rate_hz and sim_tick_s must be positive")

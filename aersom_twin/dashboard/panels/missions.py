@@ -156,15 +156,7 @@ class MissionPanel:
         @self.launch_btn.on_click
         @guarded("Launch mission")
         def _(event) -> None:
-            from aersom_twin.dashboard.app import UserError
-
-            self.rescan()  # validate what is on disk now
-            p, lm, errors = self._selected()
-            if p is None:
-                raise UserError(f"No mission file selected (folder `{self.folder}`).")
-            if lm is None:
-                raise UserError(f"{p.name} has errors and was not launched:\n" + "\n".join(errors[:5]))
-            self.launch(lm, client=event.client)
+            self.launch_selected(client=event.client)
 
         @self.pause_btn.on_click
         @guarded("Pause mission")
@@ -183,6 +175,18 @@ class MissionPanel:
             with dash.control:
                 if self.busy:
                     self.runner.abort("aborted from the dashboard")
+
+    def launch_selected(self, *, client=None) -> None:
+        """Launch the file chosen in the dropdown, validated again as it is on disk now."""
+        from aersom_twin.dashboard.app import UserError
+
+        self.rescan()
+        p, lm, errors = self._selected()
+        if p is None:
+            raise UserError(f"No mission file selected (folder `{self.folder}`).")
+        if lm is None:
+            raise UserError(f"{p.name} has errors and was not launched:\n" + "\n".join(errors[:5]))
+        self.launch(lm, client=client)
 
     def launch(self, lm: Any, *, client=None) -> None:
         """Start ``lm`` on a fresh twin, recorded to the recordings folder. Refused while a

@@ -127,6 +127,13 @@ class RecordingsPanel:
         from aersom_twin.recording import list_recordings
 
         entries = list_recordings(self.folder)
+        indexed = {e["file"] for e in entries}
+        # *.mcap files the index could not read are listed too: opening one says what is wrong
+        for p in sorted(self.folder.glob("*.mcap")) if self.folder.is_dir() else []:
+            if p.name not in indexed:
+                st = p.stat()
+                entries.append({"file": p.name, "mission": "?", "status": "unreadable", "reason": "not a readable recording",
+                                "duration_s": 0.0, "date_utc": "", "size_bytes": st.st_size, "finished": False})
         self.entries = list(reversed(entries))  # newest first
         names = tuple(_label(e) for e in self.entries) or ("(none)",)
         self.select.options = names

@@ -1,0 +1,167 @@
+"""The dashboard server in-process (no browser): bad inputs are refused with a message and leave
+the running twin untouched; one mission at a time, recorded and replayable; the twin holds real
+time; a click ray on the fitted surface becomes a contact point quickly."""
+
+from __future__ import annotations
+
+import io
+import time
+import types
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from aersom_twin.dashboard.app import Dashboard, UserError
+from aersom_twin.dashboard.browser import free_port
+from aersom_twin.dashboard.config import ServeConfig
+
+SHORT_MISSION = """mission: short_hover
+robot: {mount: flying, start: {position_m: [0, 0, 1.4]}}
+phases:
+  - {type: hover, duration_s: 0.6}
+  - {type: rotate, eta_deg: 10, timeout_s: 5}
+"""
+
+BROKEN_MISSION = """mission: broken
+phases:
+  - {type: hover, duration_s: -1}
+  - {type: fly_to_moon}
+"""
+
+
+def curved_patch_xyz(center, n: int = 50, size_m: float = 0.6, seed: int = 0) -> bytes:
+    """A gently curved patch (cylinder of radius 1 m) facing -x at ``center``, as XYZ text (m)."""
+    rng = np.random.default_rng(seed)
+    y, z = np.meshgrid(np.linspace(-size_m / 2, size_m / 2, n), np.linspace(-size_m / 2, size_m / 2, n))
+    x = 1.0 - np.sqrt(1.0 - y**2) + 0.0005 * rng.standard_normal(y.shape)
+    P = np.stack([x.ravel(), y.ravel(), z.ravel()], 1) + np.asarray(center)
+    return "\n".join(f"{a:.6f} {b:.6f} {c:.6f}" for a, b, c in P).encode()
+
+
+@pytest.fixture(scope="module")
+def dash(tmp_path_factory):
+    root = tmp_path_factory.mktemp("dash")
+    (root / "missions").mkdir()
+    (root / "recordings").mkdir()
+    (root / "missions" / "a_short.yaml").write_text(SHORT_MISSION)
+    (root / "missions" / "z_broken.yaml").write_text(BROKEN_MISSION)
+    cfg = ServeConfig(port=free_port(), missions_dir=root / "missions", recordings_dir=root / "recordings",
+                      default_scene=False, max_upload_bytes=64 * 1024)
+    d = Dashboard(cfg)
+    try:
+        yield d
+    finally:
+        d.stop()
+
+
+def _wait(pred, timeout_s: float, what: str):
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout_s:
+        if pred():
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def test_bad_inputs_are_refused_and_the_twin_keeps_running(dash, tmp_path):
+    perception = dash.panels["Perception"]
+    missions = dash.panels["Mission"]
+    recordings = dash.panels["Recordings"]
+    twin_before = dash.live.twin
+    t0 = dash.live.snapshot.t_s
+
+    with pytest.raises(UserError, match="bad.ply"):
+        perception.load_uploaded("bad.ply", b"this is not a ply file\n\x00\x01")
+    with pytest.raises(UserError, match="bad.npy"):
+        perception.load_uploaded("bad.npy", np.zeros((5, 2)).tobytes())
+    with pytest.raises(UserError, match="over the"):
+        perception.load_uploaded("big.xyz", b"0 0 0\n" * 20000)
+    assert perception.state.cloud is None  # nothing was loaded
+
+    missions.rescan()
+    missions.select.value = "z_broken.yaml"
+    with pytest.raises(UserError, match="fly_to_moon"):
+        missions.launch_selected()
+    assert "has errors" in missions.validity.content and "duration_s" in missions.validity.content
+    assert not missions.busy
+
+    fake = Path(dash.cfg.recordings_dir) / "fake.mcap"
+    fake.write_text("not an mcap file")
+    recordings.rescan()
+    assert "fake.mcap" in recordings.select.options
+    with pytest.raises(UserError, match="not an MCAP file"):
+        recordings.open(fake)
+    assert not dash.scene.paused
+    fake.unlink()
+
+    time.sleep(0.5)
+    snap = dash.live.snapshot
+    assert dash.live.twin is twin_before and dash.live.running
+    assert snap.driver == "manual" and snap.diverged is None
+    assert snap.t_s > t0 + 0.3
+
+
+def test_realtime_factor_and_scene_stream(dash):
+    f0, s0, w0 = dash.scene.frames_sent, dash.live.snapshot.t_s, time.perf_counter()
+    time.sleep(4.0)
+    f1, s1, w1 = dash.scene.frames_sent, dash.live.snapshot.t_s, time.perf_counter()
+    # Paced by the wall clock: never more than the catch-up allowance ahead of it, and (on a shared,
+    # loaded CI machine: loose) not far behind. bench_dashboard.py measures the real figures.
+    wall = w1 - w0
+    assert s1 - s0 <= wall + dash.cfg.max_lag_s + 0.05
+    assert s1 - s0 >= 0.75 * wall
+    assert (f1 - f0) / wall > 20.0
+
+
+def test_click_on_fitted_surface_adds_contact_point(dash):
+    perception = dash.panels["Perception"]
+    contacts = dash.panels["Contacts"]
+    # the upload limit is 64 KiB here; the patch is ~57 kB as text, ~19 kB as float32 npy
+    patch = np.loadtxt(curved_patch_xyz((0.8, 0.0, 1.3), n=40).decode().splitlines())
+    buf = io.BytesIO()
+    np.save(buf, patch.astype(np.float32))
+    perception.load_uploaded("patch.npy", buf.getvalue())
+    perception.start_fit()
+    _wait(lambda: perception.state.picker is not None, 30.0, "the fit")
+    assert perception.state.fit.report.rms_residual_mm < 2.0
+    ray = types.SimpleNamespace(ray_origin=(-1.0, 0.05, 1.35), ray_direction=(1.0, 0.0, 0.0), client=None)
+    t0 = time.perf_counter()
+    contacts.on_click(ray, t0)
+    assert len(contacts.targets) == 1
+    t = contacts.targets[0]
+    # the ray hits the patch where its surface is: x = 0.8 + 1 - sqrt(1 - y^2) at y = 0.05
+    assert t.p_I[1] == pytest.approx(0.05, abs=1e-3) and t.p_I[2] == pytest.approx(1.35, abs=1e-3)
+    assert t.p_I[0] == pytest.approx(0.8 + 1.0 - np.sqrt(1 - 0.05**2), abs=2e-3)
+    assert t.n_I[0] < -0.9  # outward normal faces the ray's origin side (-x)
+    assert contacts.latencies_ms[-1] < 100.0
+    # a ray that misses adds nothing
+    contacts.on_click(types.SimpleNamespace(ray_origin=(-1, 3, 1.35), ray_direction=(1, 0, 0), client=None), time.perf_counter())
+    assert len(contacts.targets) == 1
+
+
+def test_one_mission_at_a_time_recorded_and_replayable(dash):
+    missions = dash.panels["Mission"]
+    recordings = dash.panels["Recordings"]
+    missions.rescan()
+    missions.select.value = "a_short.yaml"
+    missions.launch_selected()
+    assert missions.busy
+    with pytest.raises(UserError, match="still running"):
+        missions.launch_selected()
+    assert dash.live.snapshot.driver.startswith("mission") or missions.runner.finished
+    _wait(lambda: missions.runner.finished, 30.0, "the mission to end")
+    res = missions.runner.result
+    assert res.status == "completed", res.reason
+    rec_path = Path(res.recording)
+    assert rec_path.exists() and rec_path.parent == Path(dash.cfg.recordings_dir)
+    # the sim continues (manual) on the mission's twin after the run
+    t = dash.live.snapshot.t_s
+    time.sleep(0.3)
+    assert dash.live.snapshot.t_s > t and dash.live.snapshot.driver == "manual"
+    recordings.rescan()
+    assert rec_path.name in recordings.select.options
+    recordings.open(rec_path)
+    assert dash.scene.paused and recordings.rec.duration_s == pytest.approx(res.sim_time_s, abs=0.02)
+    recordings.stop_replay()
+    assert not dash.scene.paused
