@@ -84,6 +84,12 @@ def test_bad_files_give_clear_errors(tmp_path, name, content, match):
         load_cloud(tmp_path / name)
 
 
+def test_truncated_ply(tmp_path):
+    (tmp_path / "t.ply").write_bytes(BLADE_CLOUD.read_bytes()[:600])
+    with pytest.raises(CloudError, match="truncated"):
+        load_cloud(tmp_path / "t.ply")
+
+
 def test_missing_oversized_and_vertexless(tmp_path):
     with pytest.raises(CloudError, match="no such file"):
         load_cloud(tmp_path / "nope.ply")

@@ -101,6 +101,39 @@ def _ply_frame_comment(path: Path) -> dict:
     return {}
 
 
+_PLY_SIZES = {"char": 1, "uchar": 1, "int8": 1, "uint8": 1, "short": 2, "ushort": 2, "int16": 2, "uint16": 2,
+              "int": 4, "uint": 4, "int32": 4, "uint32": 4, "float": 4, "float32": 4, "double": 8, "float64": 8}
+
+
+def _check_ply_length(path: Path) -> None:
+    """A binary PLY whose elements have only scalar properties must hold header + n * stride
+    bytes; a shorter file is truncated (open3d would silently pad it with zeros)."""
+    data = path.read_bytes()
+    end = data.find(b"end_header")
+    if end < 0:
+        raise CloudError(f"{path.name}: not a PLY point cloud (no end_header)")
+    body_start = data.find(b"\n", end) + 1
+    lines = data[:end].decode("ascii", "replace").splitlines()
+    fmt = next((ln.split()[1] for ln in lines if ln.startswith("format ")), "ascii")
+    if fmt == "ascii":
+        return
+    total, count, stride = 0, 0, 0
+    for ln in lines:
+        parts = ln.split()
+        if not parts:
+            continue
+        if parts[0] == "element":
+            total += count * stride
+            count, stride = int(parts[2]), 0
+        elif parts[0] == "property":
+            if parts[1] == "list":
+                return  # variable-length element (faces): no fixed size to check
+            stride += _PLY_SIZES.get(parts[1], 0)
+    total += count * stride
+    if len(data) - body_start < total:
+        raise CloudError(f"{path.name}: the PLY file is truncated ({len(data) - body_start} of {total} data bytes)")
+
+
 def _read_o3d(path: Path) -> tuple[np.ndarray, np.ndarray | None, dict]:
     import open3d as o3d
 
@@ -111,6 +144,8 @@ def _read_o3d(path: Path) -> tuple[np.ndarray, np.ndarray | None, dict]:
         raise CloudError(f"{path.name}: not a PLY point cloud (no 'ply' header)")
     if path.suffix.lower() == ".pcd" and not (magic.startswith(b"#") or magic.upper().startswith(b"VERSION")):
         raise CloudError(f"{path.name}: not a PCD point cloud (no PCD header)")
+    if path.suffix.lower() == ".ply":
+        _check_ply_length(path)
     pcd = o3d.io.read_point_cloud(str(path), remove_nan_points=False, remove_infinite_points=False)
     X = np.asarray(pcd.points, dtype=float)
     if X.shape[0] == 0:
