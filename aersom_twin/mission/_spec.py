@@ -57,7 +57,7 @@ def spec(
 
 
 def _fmt(x: float) -> str:
-    return f"{x:g}"
+    return str(x) if isinstance(x, int) else f"{x:g}"
 
 
 def _range_text(md: dict) -> str:

@@ -54,6 +54,7 @@ class RunResult:
     seed: int
     metrics: dict
     recording: str | None = None
+    cpu_time_s: float = 0.0  # CPU time of this process over the run (robust to other load on the machine)
 
     @property
     def realtime_factor(self) -> float:
@@ -67,7 +68,7 @@ class RunResult:
         return {"mission": self.mission, "status": self.status, "reason": self.reason,
                 "sim_time_s": self.sim_time_s, "wall_time_s": self.wall_time_s,
                 "realtime_factor": self.realtime_factor, "recording": self.recording, "metrics": self.metrics,
-                "seed": self.seed}
+                "seed": self.seed, "cpu_time_s": self.cpu_time_s}
 
 
 def expand_disturbances(m: F.Mission, seed: int) -> list[tuple[str, ExternalForce]]:
@@ -174,6 +175,7 @@ class MissionRunner:
         self._tick = 0
         self._wall0 = 0.0
         self._wall_paused = 0.0
+        self._cpu0 = 0.0
         self._pending_dist: list[tuple[str, ExternalForce]] = []
         self.memory: dict = {}
         self._started_sinks: list = []
@@ -279,6 +281,7 @@ class MissionRunner:
             self.state = twin.state()
             self.start_ns = time.time_ns()
             self._wall0 = time.perf_counter()
+            self._cpu0 = time.process_time()
             self.status = "running"
             for s in self.sinks:
                 s.on_start(self)
@@ -441,16 +444,20 @@ class MissionRunner:
             metrics = compute_metrics(self.mission, self.rows)
         except Exception as exc:  # noqa: BLE001 - a metric bug must not lose the recording
             metrics = {"error": f"{type(exc).__name__}: {exc}"}
-        wall = time.perf_counter() - self._wall0 - self._wall_paused
         row = {"t_s": self.t_s, "status": status, "reason": reason, "metrics": metrics}
-        self.result = RunResult(mission=self.mission.mission, status=status, reason=reason, sim_time_s=self.t_s,
-                                wall_time_s=wall, seed=self.seed, metrics=metrics,
-                                recording=next((str(s.path) for s in self.sinks if getattr(s, "path", None)), None))
         for s in self._started_sinks:
             try:
                 s.on_record("/metrics", self.t_s, row)
             finally:
-                s.on_finish(self, self.result)
+                s.on_finish(self, self._result(status, reason, metrics))
+        # wall and CPU time up to the finished file (the recorder's close is part of the run's cost)
+        self.result = self._result(status, reason, metrics)
+
+    def _result(self, status: str, reason: str, metrics: dict) -> RunResult:
+        return RunResult(mission=self.mission.mission, status=status, reason=reason, sim_time_s=self.t_s,
+                         wall_time_s=time.perf_counter() - self._wall0 - self._wall_paused, seed=self.seed,
+                         metrics=metrics, cpu_time_s=time.process_time() - self._cpu0,
+                         recording=next((str(s.path) for s in self.sinks if getattr(s, "path", None)), None))
 
     # ------------------------------------------------------------------ blocking use
     def run(self, *, progress: Callable[["MissionRunner"], None] | None = None, progress_every_s: float = 0.25) -> RunResult:
