@@ -62,6 +62,8 @@ class DepthCamera:
             V, F = np.asarray(scene.vertices), np.asarray(scene.faces)
         else:
             V, F = (np.asarray(a) for a in scene)
+        if V.ndim != 2 or V.shape[1] != 3 or F.ndim != 2 or F.shape[1] != 3 or F.shape[0] == 0:
+            raise ValueError("the scene must be a triangle mesh: vertices (V, 3) and at least one face (F, 3)")
         key = (V.shape, F.shape, float(V.sum()), int(F.sum()))
         if key != self._scene_key:
             rs = o3d.t.geometry.RaycastingScene()

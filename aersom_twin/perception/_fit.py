@@ -199,6 +199,12 @@ def fit_surface(
     t0 = time.perf_counter()
     say = progress or (lambda f, m: None)
     cfg = config
+    if cfg.degree_u < 1 or cfg.degree_v < 1:
+        raise CloudError(f"fit degrees must be >= 1, got ({cfg.degree_u}, {cfg.degree_v})")
+    if not (cfg.smoothing >= 0.0 and math.isfinite(cfg.smoothing)):
+        raise CloudError(f"smoothing must be a finite number >= 0, got {cfg.smoothing}")
+    if cfg.points_per_control_point <= 0 or cfg.max_control_per_side < max(cfg.degree_u, cfg.degree_v) + 1:
+        raise CloudError("points_per_control_point must be > 0 and max_control_per_side at least degree + 1")
     X = validate_points(points)
     n_in = X.shape[0]
     if n_in > cfg.max_points:
