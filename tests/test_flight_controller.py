@@ -271,3 +271,56 @@ def test_min_jerk_trajectory():
     np.testing.assert_allclose((traj(1.7 + h).v_IB_d - traj(1.7 - h).v_IB_d) / (2 * h), traj(1.7).a_IB_d, rtol=1e-5)
     with pytest.raises(ValueError):
         HoverTrajectoryConfig(points=(HoverPoint(t_s=1.0, p_IB_m=(0, 0, 1)), HoverPoint(t_s=0.5, p_IB_m=(0, 0, 1))))
+
+
+def test_coupling_wrench_is_the_manipulators_reaction():
+    """W_m (Eq.FlightControl.0) against Newton-Euler of the rotating assembly by finite
+    differences: force on the vehicle -m_m (a_cm - a_B) (the m_s a_B part is in M), torque about B
+    -(dh_cm/dt) - p_cm x m_m (a_cm + g e_3), along an arbitrary smooth body/joint motion."""
+    from aersom_twin.geometry import rot_y
+
+    m_m = MANIPULATOR.mass_kg
+    J_M = np.diag(MANIPULATOR.inertia_kgm2)
+
+    def body(t):
+        R = matrix_from_rpy(0.3 * math.sin(1.3 * t), -0.2 * math.cos(0.7 * t), 0.5 * t)
+        p = np.array([0.4 * math.sin(t), -0.3 * t**2, 0.2 * math.cos(2 * t)])
+        return R, p
+
+    def eta(t):
+        return 0.6 * math.sin(1.7 * t) - 0.2
+
+    def cm_I(t):
+        R, p = body(t)
+        return p + R @ manipulator_kinematics(eta(t), 0.0, 0.0).p_cm_B
+
+    def h_cm_I(t, h=1e-5):  # angular momentum of the assembly about its CoM, in I
+        R, _ = body(t)
+        R_IM = R @ rot_y(eta(t))
+        dR = (body(t + h)[0] @ rot_y(eta(t + h)) - body(t - h)[0] @ rot_y(eta(t - h))) / (2 * h)
+        W = R_IM.T @ dR  # [omega_M]x in M
+        w_M = np.array([W[2, 1], W[0, 2], W[1, 0]])
+        return R_IM @ J_M @ w_M
+
+    t, h = 0.8, 1e-4
+    R, p = body(t)
+    dRb = (body(t + h)[0] - body(t - h)[0]) / (2 * h)
+    ddRb = (body(t + h)[0] - 2 * R + body(t - h)[0]) / h**2
+    Om = R.T @ dRb
+    w = np.array([Om[2, 1], Om[0, 2], Om[1, 0]])
+    dOm = R.T @ ddRb - Om @ Om  # d/dt(R^T dR) = R^T ddR + dR^T dR = R^T ddR - Om Om... for skew Om
+    dw = np.array([dOm[2, 1], dOm[0, 2], dOm[1, 0]])
+    a_B_I = (body(t + h)[1] - 2 * p + body(t - h)[1]) / h**2
+    a_cm_I = (cm_I(t + h) - 2 * cm_I(t) + cm_I(t - h)) / h**2
+    dh_I = (h_cm_I(t + h) - h_cm_I(t - h)) / (2 * h)
+    de = (eta(t + h) - eta(t - h)) / (2 * h)
+    dde = (eta(t + h) - 2 * eta(t) + eta(t - h)) / h**2
+
+    kin = manipulator_kinematics(eta(t), de, dde)
+    g_B = R.T @ np.array([0.0, 0.0, GRAVITY_M_S2])
+    W = coupling_wrench_B(kin, w, dw, R.T @ a_B_I, g_B)
+    F_ref = -m_m * R.T @ (a_cm_I - a_B_I)
+    r_I = R @ kin.p_cm_B
+    tau_ref = R.T @ (-dh_I - np.cross(r_I, m_m * (a_cm_I + np.array([0.0, 0.0, GRAVITY_M_S2]))))
+    np.testing.assert_allclose(W[:3], F_ref, atol=2e-4 * max(1.0, np.abs(F_ref).max()))
+    np.testing.assert_allclose(W[3:], tau_ref, atol=2e-4 * max(1.0, np.abs(tau_ref).max()))
