@@ -175,17 +175,18 @@ def _wait_for_file(out, timeout=60):
 LONG = ("mission: long_hover\nrobot: {mount: flying}\nphases:\n  - {type: hover, duration_s: 600}\n")
 
 
-def test_sigint_leaves_a_finished_indexed_file(tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_sigint_and_sigterm_leave_a_finished_indexed_file(tmp_path, sig):
     path = tmp_path / "long.yaml"
     path.write_text(LONG)
     p = _spawn([str(path)], tmp_path / "rec")
     _wait_for_file(tmp_path / "rec")
-    time.sleep(1.5)
-    p.send_signal(signal.SIGINT)
+    time.sleep(1.0)
+    p.send_signal(sig)
     stdout, stderr = p.communicate(timeout=60)
     assert p.returncode == 1
     out = json.loads(stdout)
-    assert out["status"] == "aborted" and out["reason"] == "interrupted (SIGINT)"
+    assert out["status"] == "aborted" and out["reason"] == f"interrupted ({sig.name})"
     rec = Recording.open(out["recording"])
     assert rec.finished and rec.result["status"] == "aborted"
     idx = list_recordings(tmp_path / "rec")
@@ -216,3 +217,18 @@ def test_stand_arm_mission_ships_and_completes(tmp_path):
     assert [t["ok"] for t in targets] == [True, True] and all(t["final_error_mm"] < 4.0 for t in targets)
     assert replay(res.recording)["metrics_max_abs_diff"] == 0.0
     assert os.path.getsize(res.recording) > 0
+
+
+def test_exception_in_the_run_still_finishes_the_file(tmp_path):
+    def boom(run):
+        if run.t_s >= 0.1:
+            raise RuntimeError("listener bug")
+
+    rec_sink = McapRecorder(tmp_path)
+    r = MissionRunner(loaded(), sinks=(rec_sink,), listeners=(boom,))
+    with pytest.raises(RuntimeError, match="listener bug"):
+        r.run()
+    assert r.status == "aborted" and r.reason == "internal error: RuntimeError: listener bug"
+    rec = Recording.open(rec_sink.path)
+    assert rec.finished and rec.result["status"] == "aborted"
+    assert rec.duration_s == pytest.approx(0.1)

@@ -231,21 +231,30 @@ class MissionRunner:
         return out
 
     def scene_cloud(self) -> np.ndarray | None:
-        """(N, 3) points of the scene cloud file (.npy, .xyz/.txt/.csv, or what perception reads)."""
+        """(N, 3) points in I of the scene's cloud file (read by perception.load_cloud; a cloud
+        stored with its camera pose is moved into I)."""
         rel = self.mission.scene.cloud
         if rel is None:
             return None
-        path = self.loaded.resolve(rel)
-        suffix = path.suffix.lower()
-        if suffix == ".npy":
-            pts = np.load(path)
-        elif suffix in (".xyz", ".txt", ".csv"):
-            pts = np.loadtxt(path, delimiter="," if suffix == ".csv" else None)
-        else:
-            from aersom_twin import perception
+        from aersom_twin.perception import load_cloud, points_to_inertial
 
-            pts = np.asarray(perception.load_cloud(path))  # type: ignore[attr-defined]
-        return np.asarray(pts, float)[:, :3]
+        pc = load_cloud(self.loaded.resolve(rel))
+        pts = np.asarray(pc.points, float)
+        if pc.p_I_m is not None and pc.R_I is not None and pc.frame != "I":
+            pts = points_to_inertial(pts, pc.p_I_m, pc.R_I)
+        return pts
+
+    def scene_surface_mesh(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(vertices (V, 3) in I, faces (F, 3)) of the scene's fitted NURBS surface file."""
+        rel = self.mission.scene.surface
+        if rel is None:
+            return None
+        import json
+
+        from aersom_twin.perception import NurbsSurface, surface_mesh_I
+
+        surf = NurbsSurface.from_json(json.loads(self.loaded.resolve(rel).read_text()))
+        return surface_mesh_I(surf, resolution=40)
 
     # ------------------------------------------------------------------ control
     def start(self) -> None:

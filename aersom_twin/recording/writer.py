@@ -192,6 +192,9 @@ class McapRecorder:
             q = quat_from_matrix(matrix_from_rpy(*np.radians(obj.rpy_deg)))
             entities.append(fg.primitive_entity(ns, f"scene/{obj.name}", obj.shape, obj.size_m, obj.position_m, q,
                                                 obj.rgba))
+        surf = run.scene_surface_mesh()
+        if surf is not None:
+            entities.append(fg.mesh_entity(ns, "scene/surface", fg.ROOT_FRAME, surf[0], surf[1], (0.3, 0.6, 0.9, 0.8)))
         for i, (p, n) in enumerate(run.contact_targets()):
             entities.append(fg.arrow_entity(ns, f"target/{i}", p, n, 0.1, (1.0, 0.3, 0.1, 1.0)))
         w.write("/scene", 0.0, fg.scene_update(entities))
