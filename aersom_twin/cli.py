@@ -20,6 +20,7 @@ COMMAND_MODULES: list[str] = [
     "aersom_twin.perception._cli",
     "aersom_twin.mission._cli",
     "aersom_twin.recording._cli",
+    "aersom_twin.bench",
 ]
 
 
