@@ -121,7 +121,7 @@ def test_fit_100k_under_one_second():
     t = time.process_time()  # CPU time of this process (all its threads): the fit's own cost,
     fit = fit_surface(X)  # not the wait for the cores other jobs share (wall: benchmarks/bench_nurbs.py)
     dt = time.process_time() - t
-    assert fit.report.points_used == 100_000
+    assert fit.report.points_used >= 99_990  # 4-sigma trimming drops a handful of Gaussian tails
     assert dt < 1.0, dt
 
 

@@ -1,7 +1,8 @@
 """``aersom-twin fit CLOUD [--json] [--out SURFACE.json] [--control-net NU NV]``: point cloud ->
 filter (statistical outliers, voxel) -> least-squares NURBS surface, with a residual report.
 
-JSON keys: points_in (read from the file), points_used (after filtering), fit_time_s (the fit
+JSON keys: points_in (read from the file), points_used (kept by the filter and not trimmed as
+outliers by the fit; points_filtered: after the filter alone), fit_time_s (the fit
 alone), rms_residual_mm, max_residual_mm (point-to-surface distances of the points used),
 control_net [nu, nv], degree [p, q], plus filter (the FilterReport), total_time_s and out.
 A progress line goes to stderr for clouds over 20k points.
@@ -46,14 +47,14 @@ def _run(args: argparse.Namespace) -> int:
         return fail(f"cannot write {args.out}: {exc.strerror}" if args.out else str(exc))
     rep = fit.report.to_json()
     rep["points_in"] = len(cloud)
-    rep["points_used"] = len(kept)
+    rep["points_filtered"] = len(kept)
     rep["filter"] = None if frep is None else frep.to_json()
     rep["total_time_s"] = time.perf_counter() - t0
     rep["out"] = args.out
     if args.json:
         print_json(rep)
     else:
-        print(f"points in {rep['points_in']}, used {rep['points_used']}")
+        print(f"points in {rep['points_in']}, after filter {rep['points_filtered']}, used {rep['points_used']}")
         print(f"control net {rep['control_net'][0]} x {rep['control_net'][1]}, degree {rep['degree']}")
         print(f"fit {rep['fit_time_s']:.3f} s, residual rms {rep['rms_residual_mm']:.3f} mm, max {rep['max_residual_mm']:.3f} mm")
         if args.out:

@@ -20,7 +20,10 @@ Method
    solved by a sparse LU.
 4. Parameter correction: each point's (u, v) is moved to its foot point on the fitted surface
    (Gauss-Newton) and the net refitted, ``correction_iterations`` times.
-5. Residuals: distances from the points to their foot points on the final surface.
+   Points farther than ``trim_sigma`` robust sigmas from the surface are trimmed from the
+   refit (flying pixels).
+5. Residuals: distances from the points used to the final surface (to their tangent plane at
+   the corrected foot point).
 """
 
 from __future__ import annotations
@@ -52,6 +55,10 @@ class FitConfig:
     max_control_per_side: int = 40
     smoothing: float = 1e-4
     correction_iterations: int = 1
+    # Robust trimming (assumed: 4 sigma keeps 99.99 % of Gaussian noise): at each parameter
+    # correction, points farther from the surface than trim_sigma x (1.4826 x median distance)
+    # are left out of the next solve; 0 disables. Catches flying pixels the filter missed.
+    trim_sigma: float = 4.0
     foot_point_iterations: int = 1
     coverage_resolution: int = 48
     max_points: int = 2_000_000
@@ -85,8 +92,9 @@ class FitReport:
 class FitResult:
     surface: NurbsSurface
     report: FitReport
-    uv: np.ndarray  # (N, 2) foot-point parameters of the points used
-    residual_m: np.ndarray  # (N,) point-to-surface distances
+    uv: np.ndarray  # (N, 2) foot-point parameters of all N input points
+    residual_m: np.ndarray  # (N,) point-to-surface distances of all input points
+    used: np.ndarray  # (N,) bool: the point took part in the final solve (not trimmed)
 
 
 def validate_points(points: np.ndarray, *, min_points: int = 1, what: str = "point cloud") -> np.ndarray:
@@ -251,8 +259,11 @@ def fit_surface(
 
     R = _thin_plate(nu, nv)
 
-    def solve(uv_: np.ndarray) -> NurbsSurface:
-        AtA, AtX = _normal_equations(ku, kv, p, q, nu, nv, uv_, X)
+    def solve(uv_: np.ndarray, keep: np.ndarray | None = None) -> NurbsSurface:
+        if keep is None:
+            AtA, AtX = _normal_equations(ku, kv, p, q, nu, nv, uv_, X)
+        else:
+            AtA, AtX = _normal_equations(ku, kv, p, q, nu, nv, uv_[keep], X[keep])
         lam = cfg.smoothing * float(AtA.diagonal().mean())
         M = (AtA + lam * R).tocsc()
         try:
@@ -268,10 +279,18 @@ def fit_surface(
     stages = cfg.correction_iterations + 1
     say(0.05, f"least squares {nu} x {nv} net on {n_in} points")
     surf = solve(uv)
+    keep = np.ones(n_in, dtype=bool)
     for k in range(cfg.correction_iterations):
         say(0.05 + 0.8 * (k + 1) / stages, f"parameter correction {k + 1}/{cfg.correction_iterations}")
-        uv = surf.closest_points(X, uv0=uv, iterations=cfg.foot_point_iterations, return_points=False)
-        surf = solve(uv)
+        uv, dist = surf.closest_points(
+            X, uv0=uv, iterations=max(cfg.foot_point_iterations, 1), return_points=False, return_normal_distance=True
+        )
+        if cfg.trim_sigma > 0.0:
+            sigma = 1.4826 * float(np.median(dist))
+            keep = dist <= cfg.trim_sigma * max(sigma, 1e-12)
+            if keep.sum() < nu * nv:
+                keep = np.ones(n_in, dtype=bool)
+        surf = solve(uv, None if keep.all() else keep)
     say(0.9, "residuals")
     # distance to the tangent plane at the current foot-point estimate: the point-to-surface
     # distance to first order (exact on a plane; the foot points are already corrected)
@@ -279,17 +298,18 @@ def fit_surface(
     n = np.cross(Su, Sv)
     n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
     res = np.abs(np.einsum("ij,ij->i", X - S, n))
-    cov_grid = _coverage(uv, cfg.coverage_resolution, cfg.coverage_resolution)
+    used = res[keep]
+    cov_grid = _coverage(uv[keep], cfg.coverage_resolution, cfg.coverage_resolution)
     surf = NurbsSurface(degree_u=p, degree_v=q, knots_u=ku, knots_v=kv, control_points=surf.control_points,
                         weights=ones, frame=frame, coverage=cov_grid)
     report = FitReport(
         points_in=n_in,
-        points_used=n_in,
+        points_used=int(keep.sum()),
         fit_time_s=time.perf_counter() - t0,
-        rms_residual_mm=float(np.sqrt(np.mean(res**2)) * 1e3),
-        max_residual_mm=float(res.max() * 1e3),
+        rms_residual_mm=float(np.sqrt(np.mean(used**2)) * 1e3),
+        max_residual_mm=float(used.max() * 1e3),
         control_net=(nu, nv),
         degree=(p, q),
     )
     say(1.0, "done")
-    return FitResult(surface=surf, report=report, uv=uv, residual_m=res)
+    return FitResult(surface=surf, report=report, uv=uv, residual_m=res, used=keep)

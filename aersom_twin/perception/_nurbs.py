@@ -345,10 +345,12 @@ class NurbsSurface:
     # -- closest points
     def closest_points(
         self, points: np.ndarray, uv0: np.ndarray | None = None, iterations: int = 6, grid: int = 64,
-        return_points: bool = True,
+        return_points: bool = True, return_normal_distance: bool = False,
     ):
         """Foot points of ``points`` (M, 3) on the surface: returns (uv (M, 2), S (M, 3)), or uv
-        alone with ``return_points=False``.
+        alone with ``return_points=False``; with ``return_normal_distance`` also (M,) distances
+        |(x - S) . n| to the tangent plane of the last Gauss-Newton linearisation (the
+        point-to-surface distance to first order, without another evaluation).
 
         Start from ``uv0`` (M, 2) or the nearest of a grid x grid sample; then Gauss-Newton steps
         on |S(u, v) - x|^2, with (u, v) kept in [0, 1]^2."""
@@ -378,9 +380,16 @@ class NurbsSurface:
             dv = (a * gv_ - b * gu_) / det
             uv[:, 0] = np.clip(uv[:, 0] + du, 0.0, 1.0)
             uv[:, 1] = np.clip(uv[:, 1] + dv, 0.0, 1.0)
+        extra = ()
+        if return_normal_distance:
+            if iterations < 1:
+                raise ValueError("the normal distance needs at least one iteration")
+            n = np.cross(Su, Sv)
+            n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+            extra = (np.abs(np.einsum("ij,ij->i", r, n)),)
         if not return_points:
-            return uv
-        return uv, self.evaluate(uv[:, 0], uv[:, 1])
+            return (uv, *extra) if extra else uv
+        return (uv, self.evaluate(uv[:, 0], uv[:, 1]), *extra)
 
     # -- meshing
     def tessellate(self, n_u: int = 80, n_v: int = 80, *, covered_only: bool = True):
