@@ -230,3 +230,12 @@ def test_contact_target_pose():
     assert np.allclose(R_E[:, 2], -t.n_I)
     assert np.allclose(R_E.T @ R_E, np.eye(3)) and np.isclose(np.linalg.det(R_E), 1.0)
     assert np.allclose(p_E, t.p_I - 0.01 * t.n_I)
+
+
+def test_unfiltered_blade_fit_trims_flying_pixels():
+    cloud = load_cloud(BLADE_CLOUD)
+    fit = fit_cloud(cloud)  # no outlier filter: the fit's own trimming handles the flying pixels
+    sigma_rms_mm = float(np.sqrt(np.mean(DepthCamera().depth_sigma_m(cloud.points[:, 2]) ** 2)) * 1e3)
+    assert fit.report.rms_residual_mm < 1.5 * sigma_rms_mm
+    assert fit.report.points_used < len(cloud)
+    assert np.asarray(cloud).shape == (len(cloud), 3)
