@@ -204,11 +204,12 @@ def fly(schedule: RobustFlightSchedule, controller_config: FlightControllerConfi
             while targets and targets[0][0] <= twin.time_s + 1e-9:
                 twin.set_command(eta_target_rad=targets.pop(0)[1])
             try:
-                twin.step(dt_rec)
+                st = twin.step(dt_rec)
             except SimulationError as exc:
                 diverged = str(exc)
                 break
-        st = twin.state()
+        else:
+            st = twin.state()
         t[k] = st.t_s
         e_p[k] = st.vehicle.p_IB - ref.p_IB_d
         e_rpy[k] = rpy_from_matrix(R_d_T @ st.vehicle.R_IB)
@@ -272,6 +273,7 @@ def run(seed: int = 0) -> dict:
         "twin": FlightControllerConfig(),
         "no_estimator": FlightControllerConfig(use_estimator=False),
         "no_coupling_model": FlightControllerConfig(use_coupling_model=False),
+        "quasi_static_coupling": FlightControllerConfig(coupling_dynamic_terms=False),
     }
     runs, tables = {}, {}
     for name, cfg in variants.items():
@@ -286,7 +288,8 @@ def run(seed: int = 0) -> dict:
         "table": tables["twin"],
         "paper": PAPER_TABLE_EXP1,
         "ablation": {
-            name: {"table": tables[name], "diverged": runs[name]["diverged"]} for name in ("no_estimator", "no_coupling_model")
+            name: {"table": tables[name], "diverged": runs[name]["diverged"]}
+            for name in ("no_estimator", "no_coupling_model", "quasi_static_coupling")
         },
         "estimator": _estimator_figures(main, INTERVALS_S["IV"]),
         "settle_time_2cm_s": _settle_time_s(main),

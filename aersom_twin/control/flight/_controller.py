@@ -59,6 +59,9 @@ class FlightControllerConfig:
     manipulator: ManipulatorParams = field(default=MANIPULATOR)
     use_estimator: bool = True
     use_coupling_model: bool = True
+    # False: quasi-static coupling (only the weight torque of the assembly at the measured eta,
+    # as in earlier rotary-mechanism aerial manipulators the paper contrasts with)
+    coupling_dynamic_terms: bool = True
     wrench_source: str = "telemetry"
     # assumed: 2 s, far slower than the 40 ms motors and the attitude loop, so only the mean
     # deficit (not the dynamics) of the rotors is corrected; 0 disables.
@@ -116,6 +119,7 @@ class FlightController:
         self._W_m_prev = np.zeros(6)
         self._W_alloc_prev = np.zeros(6)
         self._act_bias = np.zeros(6)
+        self._zero3 = np.zeros(3)
         self.last: FlightDiagnostics | None = None
         if self.log is not None:
             self.log.clear()
@@ -178,16 +182,20 @@ class FlightController:
                 self._act_bias += a_b * (self._W_alloc_prev - W_c_meas - self._act_bias)
         else:
             W_c_meas = self._W_alloc_prev
-        if c.use_coupling_model:
+        if c.use_coupling_model and c.coupling_dynamic_terms:
             kin = manipulator_kinematics(eta, eta_rate, self._eta_accel, c.manipulator)
             P_rel = c.manipulator.mass_kg * (R @ (cross(w, kin.p_cm_B) + kin.dp_cm_B))
+        elif c.use_coupling_model:
+            kin, P_rel = manipulator_kinematics(eta, 0.0, 0.0, c.manipulator), None
         else:
             kin, P_rel = None, None
         W_e_hat = self.estimator.update(dt, v, R, w, W_c_meas, self._W_m_prev, P_rel)
 
         # coupling wrench of Eq.FlightControl.0 at the commanded accelerations
-        if kin is not None:
+        if kin is not None and c.coupling_dynamic_terms:
             W_m = coupling_wrench_B(kin, w, dw_star, a_star, g_B, c.manipulator)
+        elif kin is not None:
+            W_m = coupling_wrench_B(kin, self._zero3, self._zero3, self._zero3, g_B, c.manipulator)
         else:
             W_m = np.zeros(6)
 
@@ -207,7 +215,9 @@ class FlightController:
         else:
             res = self.allocation.solve(W_cmd)
             omega_sq, W_alloc, saturated = res.omega_sq, res.wrench_B, True
-        omega_cmd = np.clip(np.sqrt(omega_sq), self._w_min, self._w_max)
+        omega_cmd = np.sqrt(omega_sq)
+        if saturated:
+            omega_cmd = np.clip(omega_cmd, self._w_min, self._w_max)
         self._W_m_prev = W_m
         self._W_alloc_prev = W_alloc
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -49,18 +50,33 @@ def manipulator_kinematics(
             raise ValueError(f"{name} must be finite, got {v!r}")
     c, s = math.cos(eta_rad), math.sin(eta_rad)
     R_BM = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-    r = R_BM @ np.asarray(params.com_M_m, dtype=float)  # joint -> CoM, in B
+    r = R_BM @ _com_M(params)  # joint -> CoM, in B
     # d/dt (R_y(eta) r_M) = deta e_y x r ; e_y x r = (r_z, 0, -r_x)
     ey_x_r = np.array([r[2], 0.0, -r[0]])
     ey_x_ey_x_r = np.array([-r[0], 0.0, -r[2]])
     return ManipulatorKinematics(
-        p_cm_B=np.asarray(params.p_BM_m, dtype=float) + r,
+        p_cm_B=_p_BM(params) + r,
         dp_cm_B=eta_rate_rad_s * ey_x_r,
         ddp_cm_B=eta_accel_rad_s2 * ey_x_r + eta_rate_rad_s**2 * ey_x_ey_x_r,
         R_BM=R_BM,
         eta_rate_rad_s=float(eta_rate_rad_s),
         eta_accel_rad_s2=float(eta_accel_rad_s2),
     )
+
+
+@lru_cache(maxsize=8)
+def _inertia_M(params: ManipulatorParams) -> np.ndarray:
+    return np.diag(params.inertia_kgm2)
+
+
+@lru_cache(maxsize=8)
+def _p_BM(params: ManipulatorParams) -> np.ndarray:
+    return np.asarray(params.p_BM_m, dtype=float)
+
+
+@lru_cache(maxsize=8)
+def _com_M(params: ManipulatorParams) -> np.ndarray:
+    return np.asarray(params.com_M_m, dtype=float)
 
 
 def coupling_wrench_B(
@@ -78,15 +94,16 @@ def coupling_wrench_B(
     the inertial up axis, in B).
     """
     m = params.mass_kg
-    J_M = np.diag(params.inertia_kgm2)
+    J_M = _inertia_M(params)
     w = np.asarray(omega_B, dtype=float)
     dw = np.asarray(domega_B, dtype=float)
     p, dp, ddp = kin.p_cm_B, kin.dp_cm_B, kin.ddp_cm_B
     a_rel = cross(dw, p) + cross(w, cross(w, p)) + 2.0 * cross(w, dp) + ddp
     F = -m * a_rel
-    ey = np.array([0.0, 1.0, 0.0])
-    w_m = w + kin.eta_rate_rad_s * ey
-    dw_m = dw + kin.eta_accel_rad_s2 * ey + kin.eta_rate_rad_s * cross(w, ey)
+    de, dde = kin.eta_rate_rad_s, kin.eta_accel_rad_s2
+    w_m = w + np.array((0.0, de, 0.0))
+    # dw_m = dw + dd_eta e_y + w x (d_eta e_y); w x e_y = (-w_z, 0, w_x)
+    dw_m = dw + np.array((-de * w[2], dde, de * w[0]))
     R = kin.R_BM
     J_B = R @ J_M @ R.T
     tau = -(J_B @ dw_m) - cross(w_m, J_B @ w_m) - m * cross(p, np.asarray(a_B) + np.asarray(g_B) + a_rel)
