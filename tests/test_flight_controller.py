@@ -324,3 +324,14 @@ def test_coupling_wrench_is_the_manipulators_reaction():
     tau_ref = R.T @ (-dh_I - np.cross(r_I, m_m * (a_cm_I + np.array([0.0, 0.0, GRAVITY_M_S2]))))
     np.testing.assert_allclose(W[:3], F_ref, atol=2e-4 * max(1.0, np.abs(F_ref).max()))
     np.testing.assert_allclose(W[3:], tau_ref, atol=2e-4 * max(1.0, np.abs(tau_ref).max()))
+
+
+def test_diagnostics_as_json_round_trip():
+    import json
+
+    plant = Plant(HOVER)
+    ctrl = FlightController()
+    fly(plant, ctrl, FlightReference(p_IB_d=HOVER), 0.05)
+    d = json.loads(json.dumps(ctrl.last.as_json()))
+    assert len(d["wrench_e_hat_B"]) == 6 and d["t_s"] == pytest.approx(ctrl.last.t_s)
+    np.testing.assert_allclose(d["rotor_speed_cmd_rad_s"], ctrl.last.rotor_speed_cmd_rad_s)

@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -175,9 +175,7 @@ def fly(schedule: RobustFlightSchedule, controller_config: FlightControllerConfi
     from aersom_twin.sim import SimulationError, Twin, TwinConfig
 
     cap = int(schedule.duration_s * controller_config.rate_hz) + 10
-    ctrl = FlightController(
-        FlightControllerConfig(**{**controller_config.__dict__, "log_capacity": cap})
-    )
+    ctrl = FlightController(replace(controller_config, log_capacity=cap))
     twin = Twin(TwinConfig(p_IB0_m=tuple(schedule.start_point_I_m)))
     twin.reset(seed)
     hover = twin.hover_rotor_speeds()

@@ -29,6 +29,14 @@ class FlightDiagnostics:
     eta_accel_rad_s2: float
     saturated: bool
 
+    def as_json(self) -> dict:
+        """Plain JSON-able dict (lists of floats), e.g. for the recorder's /estimate channel."""
+        out: dict = {}
+        for n in _NAMES:
+            v = getattr(self, n)
+            out[n] = [float(x) for x in v] if isinstance(v, np.ndarray) else (bool(v) if n == "saturated" else float(v))
+        return out
+
 
 _NAMES = tuple(f.name for f in fields(FlightDiagnostics))
 _WIDTH = {"t_s": 0, "eta_accel_rad_s2": 0, "saturated": 0, "force_e_hat_I": 3}
