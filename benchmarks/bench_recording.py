@@ -37,19 +37,31 @@ def replay_equality(out: Path) -> dict:
 
 
 def sigkill(out: Path, after_s: float = 10.0) -> dict:
-    proc = subprocess.Popen([*CLI, "run", "missions/robust_flight.yaml", "--realtime", "--out", str(out), "--no-progress"],
-                            cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    t0 = time.time()
-    time.sleep(after_s)
-    kill_ns = time.time_ns()
-    proc.kill()
-    proc.wait()
+    """Kill a --realtime robust_flight run after ``after_s`` of wall time. ``read_up_to_s_before_kill``:
+    kill time minus the last log time in the file (log time = start + sim time, paced to the
+    wall clock); ``sim_s_lost``: the sim time the run had reached (its last progress line) minus
+    the last recorded one, which separates data loss from the sim falling behind real time on a
+    loaded machine."""
+    import re
+
+    err = out.parent / f"{out.name}.stderr"
+    with open(err, "w") as ef:
+        proc = subprocess.Popen([*CLI, "run", "missions/robust_flight.yaml", "--realtime", "--out", str(out)],
+                                cwd=ROOT, stdout=subprocess.DEVNULL, stderr=ef)
+        t0 = time.time()
+        time.sleep(after_s)
+        kill_ns = time.time_ns()
+        proc.kill()
+        proc.wait()
     from aersom_twin.recording import Recording
 
     f = next(out.glob("*.mcap"))
     rec = Recording.open(f)
+    reached = [float(x) for x in re.findall(r"t=\s*([0-9.]+) s", err.read_text())]
     return {"killed_after_wall_s": (kill_ns / 1e9) - t0, "finished": rec.finished, "state_rows": len(rec.rows("/state")),
-            "last_sim_time_s": rec.duration_s, "read_up_to_s_before_kill": (kill_ns - rec.last_log_time_ns) / 1e9}
+            "last_recorded_sim_s": rec.duration_s, "sim_reached_s": reached[-1] if reached else None,
+            "sim_s_lost": (reached[-1] - rec.duration_s) if reached else None,
+            "read_up_to_s_before_kill": (kill_ns - rec.last_log_time_ns) / 1e9}
 
 
 def main() -> None:

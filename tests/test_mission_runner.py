@@ -232,3 +232,21 @@ def test_exception_in_the_run_still_finishes_the_file(tmp_path):
     rec = Recording.open(rec_sink.path)
     assert rec.finished and rec.result["status"] == "aborted"
     assert rec.duration_s == pytest.approx(0.1)
+
+
+def test_flying_phases_take_off_go_return_and_land():
+    text = ("mission: pattern\nrobot: {mount: flying, start: {position_m: [0, 0, 0.33]}}\nphases:\n"
+            "  - {type: takeoff, height_m: 1.0, speed_m_s: 0.8}\n"
+            "  - {type: goto, position_m: [0.5, 0.0, 1.0], yaw_deg: 20, speed_m_s: 0.8}\n"
+            "  - {type: gripper, action: close}\n  - {type: gripper, action: open}\n"
+            "  - {type: return, speed_m_s: 0.8}\n  - {type: land, speed_m_s: 0.5}\n")
+    r = MissionRunner(loaded(text))
+    res = r.run()
+    assert res.status == "completed", res.reason
+    ends = {e["phase_index"]: e for e in r.rows["/events"] if e["kind"] == "phase_end"}
+    assert [ends[i]["detail"] for i in range(6)] == ["ok"] * 6
+    by_t = {round(s["t_s"], 3): s for s in r.rows["/state"]}
+    at_goto_end = by_t[round(ends[1]["t_s"], 3)]
+    assert np.linalg.norm(np.subtract(at_goto_end["p_IB"], [0.5, 0.0, 1.0])) < 0.05
+    final = r.rows["/state"][-1]
+    assert final["p_IB"][2] < 0.35 and np.hypot(*final["p_IB"][:2]) < 0.05  # back on the ground at home

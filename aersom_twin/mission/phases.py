@@ -273,8 +273,9 @@ class Gripper(Phase):
 class _EndEffectorMotion(Phase):
     """Moves the end-effector by moving the vehicle reference with it (attitude held)."""
 
-    def _offset(self, ctx) -> np.ndarray:
-        """p_IE - p_IB_d: the reference that puts E at a point is that point minus this."""
+    def _offset(self, ctx) -> tuple[np.ndarray, FlightReference]:
+        """(p_IE - p_IB, held reference): the vehicle reference that puts E at a point is that
+        point minus this offset (attitude held)."""
         ref = _hold_here(ctx)
         return ctx.state.p_IE - ctx.state.vehicle.p_IB, ref
 
@@ -383,9 +384,7 @@ class Release(_EndEffectorMotion):
         return self.spec.retreat_m / self.spec.speed_m_s + 1.0
 
     def enter(self, ctx):
-        if ctx.twin.command.gripper_opening_m < F.GRIPPER_MAX_M and ctx.state.gripper_opening_m >= 0:
-            ctx.twin.set_command(gripper_opening_m=F.GRIPPER_MAX_M)
-        ctx.twin.set_command(spindle_speed_rad_s=0.0)
+        ctx.twin.set_command(gripper_opening_m=F.GRIPPER_MAX_M, spindle_speed_rad_s=0.0)  # no-op for absent tools
         self.r, ref = self._offset(ctx)
         self.R_d = ref.R_IB_d
         self.p0 = ctx.state.p_IE.copy()
