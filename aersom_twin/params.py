@@ -240,27 +240,36 @@ class LayerStiffness:
 class SimArmParams:
     """Soft-arm chain, rotary-joint and tool numbers of the MuJoCo twin (sim/)."""
 
-    # initial estimates from a uniform chain (F = k d / sum(d_i^2)); replaced by the calibration
-    # in sim/calibrate.py (fig_stiffnessTest, fig_softPerformance)
+    # calibrated to fig_stiffnessTest (push forces at 20 mm: free-hanging 0.511/1.491/4.583 N,
+    # axial 90 deg 1.373/4.542/8.817 N, tangential 90 deg 0.879/6.063/11.671 N) and to
+    # fig_softPerformance (droop differences 16/20 mm at 150/350 g) by running the twin's bench
+    # tests: `python -m aersom_twin.sim.calibrate` (sim/calibrate.py): bend stiffnesses by secant
+    # iteration on the nine forces, hardening angles from the grid q_u in {0.2, 0.15, 0.12} x
+    # q_j in {-0.08, -0.07} (best: 13.1 / 24.0 mm, the 150 g difference stays ~13 mm for every
+    # point). Damping and axial stiffness are assumed (silicone bellows are heavily damped; the
+    # axial stiffness keeps the unpressurised chambers near 165 mm when one contracts, as the
+    # kinematic model assumes).
     none: LayerStiffness = LayerStiffness(
-        bend_straight_Nm_rad=2.5, bend_in_plane_90_Nm_rad=2.4, bend_out_plane_90_Nm_rad=2.6, hardening_rad=math.inf,
-        axial_N_m=100000.0, bend_damping_Nms_rad=0.05, axial_damping_Ns_m=5.0)
+        bend_straight_Nm_rad=2.158, bend_in_plane_90_Nm_rad=3.167, bend_out_plane_90_Nm_rad=2.268, hardening_rad=math.inf,
+        axial_N_m=300000.0, bend_damping_Nms_rad=0.05, axial_damping_Ns_m=5.0)
     unjammed: LayerStiffness = LayerStiffness(
-        bend_straight_Nm_rad=8.0, bend_in_plane_90_Nm_rad=7.8, bend_out_plane_90_Nm_rad=18.0, hardening_rad=math.inf,
-        axial_N_m=100000.0, bend_damping_Nms_rad=0.1, axial_damping_Ns_m=8.0)
+        bend_straight_Nm_rad=7.063, bend_in_plane_90_Nm_rad=9.901, bend_out_plane_90_Nm_rad=16.48, hardening_rad=0.15,
+        axial_N_m=300000.0, bend_damping_Nms_rad=0.1, axial_damping_Ns_m=8.0)
     jammed: LayerStiffness = LayerStiffness(
-        bend_straight_Nm_rad=25.0, bend_in_plane_90_Nm_rad=15.0, bend_out_plane_90_Nm_rad=35.0, hardening_rad=math.inf,
-        axial_N_m=150000.0, bend_damping_Nms_rad=0.3, axial_damping_Ns_m=20.0)
+        bend_straight_Nm_rad=27.80, bend_in_plane_90_Nm_rad=28.91, bend_out_plane_90_Nm_rad=37.48, hardening_rad=-0.08,
+        axial_N_m=450000.0, bend_damping_Nms_rad=0.3, axial_damping_Ns_m=20.0)
     # assumed: numerical armature so the stiff jammed hinges of 14 g segments stay stable at 1 kHz
-    # (omega = sqrt(k / I) well under 2/dt); it adds < 1 % to quasi-static behaviour.
+    # (omega = sqrt(k / I) well under 2/dt); armature does not change static results.
     bend_armature_kgm2: float = 1.5e-4
-    axial_armature_kg: float = 0.1
+    axial_armature_kg: float = 0.25
     # assumed: chain-mail and holders stop a 15 mm segment at 20 deg bend / 3 mm contraction
     bend_limit_rad: float = math.radians(20.0)
     axial_limit_m: float = 0.003
-    # assumed: effective pull of one chamber at -60 kPa (bellows area x pressure, minus wall
-    # stiffness), sized so one chamber at full vacuum reaches the kinematic 145 mm in the unjammed arm
-    chamber_force_max_n: float = 60.0
+    # effective pull of one chamber at -60 kPa (bellows area x pressure, minus wall stiffness).
+    # calibrated to fig_forwardKin(c) (138 x 158 x 42 mm) with the simulated sweep of
+    # experiments/workspace.py (sim/calibrate.py): 78 N -> 138.5 x 151.3 x 37.2 mm, 82 N ->
+    # 142.2 x 155.0 x 39.5 mm, 86 N -> 145.7 x 158.4 x 41.8 mm (chosen: worst axis +5.6 %)
+    chamber_force_max_n: float = 86.0
     # assumed: gear backlash/bearing losses of the rotary mechanism, joint side
     rotary_damping_Nms_rad: float = 0.5
     rotary_armature_kgm2: float = 0.05  # assumed: XH540 rotor inertia reflected through 1:5

@@ -231,3 +231,19 @@ def test_servo_profile_limits_rate():
         rates.append(abs(tw.step(0.1).eta_rate_rad_s))
     assert max(rates) < 0.48 * 1.1
     assert tw.state().eta_rad == pytest.approx(-1.0, abs=0.01)
+
+
+def test_end_effector_contact_force_points_out_of_the_obstacle():
+    probe = Twin(TwinConfig(model=ModelConfig(end_effector="gripper"), on_stand=True, eta0_rad=math.pi / 2))
+    probe.reset(0, on_stand=True)
+    bottom = min(probe.data.geom_xpos[g][2] for g in range(probe.model.ngeom)
+                 if probe.model.body(int(probe.model.geom_bodyid[g])).name.startswith("gripper_finger"))
+    top = bottom - 0.022 + 0.01  # 10 mm above the finger tips: the box presses the tool up
+    x, y = probe.state().p_IE[:2]
+    box = SceneBox(name="block", half_size_m=(0.1, 0.1, 0.05), p_I_m=(float(x), float(y), top - 0.05))
+    tw = Twin(TwinConfig(model=ModelConfig(end_effector="gripper", scene=(box,)), on_stand=True, eta0_rad=math.pi / 2))
+    tw.reset(0, on_stand=True)
+    tw.set_command(eta_target_rad=math.pi / 2)
+    s = tw.step(0.5)
+    assert s.contact_force_I_n[2] > 0.5
+    assert abs(s.contact_force_I_n[2]) > 3 * np.linalg.norm(s.contact_force_I_n[:2])

@@ -1,27 +1,63 @@
 """Tip workspace of the soft arm (fig_forwardKin(c): 138 x 158 x 42 mm).
 
-Samples every admissible chamber-length triple through the constant-curvature model and
-reports the bounding box of the tip in S0: length along x_S0, width along y_S0, height along z_S0.
+The reported numbers are the workspace swept by the simulated arm in the twin: vehicle on the
+test stand, arm hanging down, stiffening layer unjammed, the three chamber pressure commands
+stepped over a grid of 0..-60 kPa; after each step settles the tip position in S0 is read and
+the bounding box of all of them is reported (length along x_S0, width along y_S0, height along
+z_S0). The constant-curvature formula's box (every admissible chamber-length triple) is kept
+under ``"kinematic"``.
 """
 
 from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
 
 from aersom_twin.arm import kinematic_workspace
 from aersom_twin.experiments import render_rows
 from aersom_twin.params import PAPER_WORKSPACE_MM, SOFT_ARM
 
-TOLERANCE = 0.10  # issue 2: within 10 % on each axis
+TOLERANCE = 0.10  # issue 2/3: within 10 % on each axis
+PRESSURE_LEVELS_KPA = (0.0, -20.0, -40.0, -60.0)
+SETTLE_S = 1.2
+
+
+def kinematic_report() -> dict:
+    ws = kinematic_workspace(SOFT_ARM, samples_per_chamber=41)
+    return {k: round(v, 2) for k, v in ws.report_mm().items()}
+
+
+def simulated_tips(levels=PRESSURE_LEVELS_KPA, settle_s: float = SETTLE_S, sim_arm=None) -> np.ndarray:
+    """Tip positions (N, 3) in S0 (m) of the twin's arm over the pressure grid."""
+    from aersom_twin.sim import ModelConfig, Twin, TwinConfig
+
+    extra = {} if sim_arm is None else {"sim_arm": sim_arm}
+    twin = Twin(TwinConfig(model=ModelConfig(end_effector="none", **extra), on_stand=True, eta0_rad=math.pi / 2, sensor_noise=False))
+    twin.reset(0, jammed=False)
+    twin.set_command(jam=False, eta_target_rad=math.pi / 2)
+    twin.step(0.5)
+    tips = [twin._p_S0S1()]
+    for p in itertools.product(levels, repeat=3):
+        twin.set_command(chamber_pressure_cmd_kpa=np.array(p, float))
+        twin.step(settle_s)
+        tips.append(twin._p_S0S1())
+    return np.array(tips)
 
 
 def run(seed: int = 0) -> dict:
-    del seed  # deterministic grid
-    ws = kinematic_workspace(SOFT_ARM, samples_per_chamber=41)
-    twin = ws.report_mm()
+    del seed  # deterministic (no sensor noise involved)
+    tips = simulated_tips()
+    size = (tips.max(axis=0) - tips.min(axis=0)) * 1000.0
+    twin = {"length_mm": float(size[0]), "width_mm": float(size[1]), "height_mm": float(size[2])}
     return {
         "experiment": "workspace",
-        "model": "kinematic",
+        "model": "twin",
         **{k: round(v, 2) for k, v in twin.items()},
         "paper": dict(PAPER_WORKSPACE_MM),
+        "kinematic": kinematic_report(),
+        "samples": int(len(tips)),
         "chamber_radius_h_mm": SOFT_ARM.chamber_radius_h_m * 1000.0,
         "chamber_length_range_mm": [SOFT_ARM.chamber_length_min_m * 1000.0, SOFT_ARM.chamber_length_max_m * 1000.0],
     }
@@ -33,6 +69,7 @@ def passed(report: dict) -> bool:
 
 def render(report: dict) -> str:
     rows = [
-        (k, f"{v:.0f}", f"{report[k]:.1f} ({100 * (report[k] / v - 1):+.1f} %)") for k, v in report["paper"].items()
+        (k, f"{v:.0f}", f"{report[k]:.1f} ({100 * (report[k] / v - 1):+.1f} %)   kinematic {report['kinematic'][k]:.1f}")
+        for k, v in report["paper"].items()
     ]
     return render_rows(f"Soft-arm tip workspace ({report['model']} model)", rows)

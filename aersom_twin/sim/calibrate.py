@@ -1,26 +1,25 @@
 """Calibration of the soft-arm chain against the paper, by running the bench tests on the twin.
 
-``python -m aersom_twin.sim.calibrate [--rounds N]`` prints (stderr: progress; stdout: one JSON
+``python -m aersom_twin.sim.calibrate`` prints (stderr: progress; stdout: one JSON
 object) the calibrated ``SimArmParams`` fields; they are then written into params.py with this
-module as their source. Bounded: each round is 9 push tests + 4 load tests + a chamber test.
+module as their source. Bounded: 6 grid points x (<= 3 x 9 push tests + 4 load tests) + 3 workspace sweeps.
 
 Method: each push force is dominated by one hinge stiffness (free-hanging: straight; axial 90:
 in-plane at 90 deg; tangential 90: out-of-plane at 90 deg), so each is rescaled by the ratio
 paper / twin (secant iteration). The hardening angles of the unjammed and jammed layers are
-picked from a small grid to fit the two load droop differences; the chamber pull is rescaled so
-one chamber at -60 kPa reaches the kinematic 145 mm in the unjammed arm.
+picked from a small grid (forces refitted at each point) to fit the two load droop differences; the chamber pull at -60 kPa is
+picked from a few candidates so the simulated workspace sweep matches fig_forwardKin(c).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from dataclasses import asdict, replace
 
-from aersom_twin.params import SIM_ARM, SOFT_ARM, SimArmParams
-from aersom_twin.sim.bench import LAYERS, chamber_contraction_test, load_test, push_test, with_layer
+from aersom_twin.params import SIM_ARM, SimArmParams
+from aersom_twin.sim.bench import LAYERS, load_test, push_test, with_layer
 
 PAPER_FORCE_N = {
     "free_hanging": {"none": 0.511, "unjammed": 1.491, "jammed": 4.583},
@@ -42,7 +41,7 @@ def droop_differences(params: SimArmParams) -> dict[str, float]:
     return out
 
 
-def fit_forces(params: SimArmParams, iters: int = 3) -> SimArmParams:
+def fit_forces(params: SimArmParams, iters: int = 4) -> SimArmParams:
     for it in range(iters):
         worst = 0.0
         for state in FIELD:
@@ -58,36 +57,44 @@ def fit_forces(params: SimArmParams, iters: int = 3) -> SimArmParams:
     return params
 
 
-def calibrate(rounds: int = 2) -> SimArmParams:
-    params = SIM_ARM
-    grid_u = (math.inf, 0.3, 0.2)
-    grid_j = (math.inf, -0.08, -0.06, -0.05)
-    for r in range(rounds):
-        params = fit_forces(params)
-        best = None
-        for qu in grid_u:
-            for qj in grid_j:
-                p = with_layer(with_layer(params, "unjammed", hardening_rad=qu), "jammed", hardening_rad=qj)
-                dd = droop_differences(p)
-                err = max(abs(dd[k] / v - 1) for k, v in PAPER_DROOP_DIFF_MM.items())
-                print(f"  round {r} q_u={qu} q_j={qj}: {dd} err {100 * err:.0f} %", file=sys.stderr)
-                if best is None or err < best[0]:
-                    best = (err, qu, qj)
-        params = with_layer(with_layer(params, "unjammed", hardening_rad=best[1]), "jammed", hardening_rad=best[2])
-    params = fit_forces(params)
-    # chamber pull: one chamber at full vacuum -> kinematic minimum length
-    target_dl = SOFT_ARM.chamber_length_max_m * 1000 - SOFT_ARM.chamber_length_min_m * 1000
-    for _ in range(3):
-        dl = SOFT_ARM.chamber_length_max_m * 1000 - chamber_contraction_test(params)["chamber_length_mm"][0]
-        params = replace(params, chamber_force_max_n=params.chamber_force_max_n * target_dl / max(dl, 1e-3))
-    return params
+def calibrate(grid_u: tuple[float, ...] = (0.2, 0.15, 0.12), grid_j: tuple[float, ...] = (-0.08, -0.07)) -> SimArmParams:
+    """For each (unjammed, jammed) hardening angle: fit the nine push forces, then score the two
+    load droop differences; keep the best, then pick the chamber pull."""
+    best = None
+    for qu in grid_u:
+        for qj in grid_j:
+            p = with_layer(with_layer(SIM_ARM, "unjammed", hardening_rad=qu), "jammed", hardening_rad=qj)
+            p = fit_forces(p)
+            dd = droop_differences(p)
+            err = max(abs(dd[k] / v - 1) for k, v in PAPER_DROOP_DIFF_MM.items())
+            print(f"  q_u={qu} q_j={qj}: droop differences {dd} worst error {100 * err:.0f} %", file=sys.stderr)
+            if best is None or err < best[0]:
+                best = (err, p)
+    return calibrate_chamber_force(best[1])
+
+
+def calibrate_chamber_force(params: SimArmParams, candidates_n: tuple[float, ...] = (78.0, 82.0, 86.0)) -> SimArmParams:
+    """Chamber pull at -60 kPa: the candidate whose simulated workspace sweep is closest to
+    fig_forwardKin(c) (largest relative error over length/width/height smallest)."""
+    from aersom_twin.experiments.workspace import simulated_tips
+    from aersom_twin.params import PAPER_WORKSPACE_MM
+
+    best = None
+    for f in candidates_n:
+        p = replace(params, chamber_force_max_n=f)
+        t = simulated_tips(sim_arm=p)
+        size = (t.max(axis=0) - t.min(axis=0)) * 1000
+        err = max(abs(size[i] / v - 1) for i, v in enumerate(PAPER_WORKSPACE_MM.values()))
+        print(f"  chamber force {f} N: workspace {size.round(1)} mm, worst error {100 * err:.1f} %", file=sys.stderr)
+        if best is None or err < best[0]:
+            best = (err, p)
+    return best[1]
 
 
 def main() -> int:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--rounds", type=int, default=2)
-    args = ap.parse_args()
-    p = calibrate(args.rounds)
+    ap.parse_args()
+    p = calibrate()
     out = {k: asdict(getattr(p, k)) for k in LAYERS}
     out["chamber_force_max_n"] = p.chamber_force_max_n
     sys.stdout.write(json.dumps(out, default=str) + "\n")

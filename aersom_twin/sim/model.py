@@ -9,7 +9,7 @@ Frames (DESIGN.md): body ``vehicle`` is B; ``rotary`` is M (hinge about y_B at p
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -58,7 +58,6 @@ class ModelConfig:
     soft_arm: SoftArmParams = SOFT_ARM
     sim_arm: SimArmParams = SIM_ARM
     end_effector_params: EndEffectorParams = END_EFFECTOR
-    extra: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.end_effector not in END_EFFECTORS:

@@ -39,7 +39,9 @@ class SceneMesh:
     friction: float = 0.8
 
 
-SceneObject = SceneBox | SceneMesh
+from aersom_twin.sim.task_objects import PegHole, TransmissionLine  # noqa: E402  (task objects, issue 8)
+
+SceneObject = SceneBox | SceneMesh | TransmissionLine | PegHole
 
 
 def _check(obj: SceneObject) -> None:
@@ -64,6 +66,9 @@ def add_scene_objects(spec: mujoco.MjSpec, objects: tuple[SceneObject, ...], col
         if obj.name in names:
             raise ValueError(f"duplicate scene object name {obj.name!r}")
         names.add(obj.name)
+        if isinstance(obj, (TransmissionLine, PegHole)):
+            obj.build(spec, collision)
+            continue
         body = spec.worldbody.add_body(name=f"scene_{obj.name}", pos=list(obj.p_I_m), quat=list(obj.quat_wxyz))
         if isinstance(obj, SceneBox):
             g = body.add_geom(name=f"scene_{obj.name}", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(obj.half_size_m))

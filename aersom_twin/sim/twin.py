@@ -30,7 +30,6 @@ from aersom_twin.params import (
     GRAVITY_M_S2,
     MOCAP,
     PNEUMATICS,
-    SIM_ARM,
     MotionCaptureParams,
     PneumaticsParams,
 )
