@@ -262,7 +262,7 @@ def _settle_time_s(run: dict, tol_m: float = 0.02) -> float | None:
         return 0.0
     if out[-1] + 1 >= t.size:
         return None
-    return float(t[out[-1] + 1])
+    return round(float(t[out[-1] + 1]), 3)
 
 
 def run(seed: int = 0) -> dict:
