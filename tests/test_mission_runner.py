@@ -208,6 +208,11 @@ def test_sigkill_leaves_a_file_readable_up_to_2s_before_the_kill(tmp_path):
     lag_s = (kill_ns - rec.last_log_time_ns) / 1e9
     assert lag_s <= 2.0, lag_s
     assert [e["finished"] for e in list_recordings(tmp_path / "rec")] == [False]
+    r = subprocess.run([sys.executable, "-m", "aersom_twin.cli", "replay", str(f), "--json"], capture_output=True,
+                       text=True, timeout=60)
+    rep = json.loads(r.stdout)
+    assert r.returncode == 0 and not rep["finished"] and rep["status"] == "unfinished"
+    assert rep["sim_time_s"] == rec.duration_s and rep["metrics_max_abs_diff"] is None
 
 
 def test_stand_arm_mission_ships_and_completes(tmp_path):

@@ -179,6 +179,7 @@ class MissionRunner:
         self._pending_dist: list[tuple[str, ExternalForce]] = []
         self.memory: dict = {}
         self._started_sinks: list = []
+        self._cache: dict = {}
         self._waiting = False
 
     # ------------------------------------------------------------------ queries
@@ -215,6 +216,8 @@ class MissionRunner:
     def body_meshes(self) -> list[tuple[str, str, np.ndarray, np.ndarray, tuple]]:
         """(body, geom, vertices (N, 3) in the body frame, faces (M, 3), rgba) of every drawn geom
         (robot and scene objects; the floor is left out)."""
+        if "meshes" in self._cache:
+            return self._cache["meshes"]
         out = []
         for body, geoms in self.twin.body_meshes().items():
             for g in geoms:
@@ -233,6 +236,8 @@ class MissionRunner:
     def scene_cloud(self) -> np.ndarray | None:
         """(N, 3) points in I of the scene's cloud file (read by perception.load_cloud; a cloud
         stored with its camera pose is moved into I)."""
+        if "cloud" in self._cache:
+            return self._cache["cloud"]
         rel = self.mission.scene.cloud
         if rel is None:
             return None
@@ -246,6 +251,8 @@ class MissionRunner:
 
     def scene_surface_mesh(self) -> tuple[np.ndarray, np.ndarray] | None:
         """(vertices (V, 3) in I, faces (F, 3)) of the scene's fitted NURBS surface file."""
+        if "surface" in self._cache:
+            return self._cache["surface"]
         rel = self.mission.scene.surface
         if rel is None:
             return None
@@ -288,6 +295,9 @@ class MissionRunner:
             self.home_m = np.asarray(rb.start.position_m, float)
             self.reference: FlightReference | None = twin.flight_reference if flying else None
             self.state = twin.state()
+            if self.sinks:  # the heavy, once-only drawing data before the clock starts (realtime pacing)
+                self._cache = {"meshes": self.body_meshes(), "cloud": self.scene_cloud(),
+                               "surface": self.scene_surface_mesh()}
             self.start_ns = time.time_ns()
             self._wall0 = time.perf_counter()
             self._cpu0 = time.process_time()
