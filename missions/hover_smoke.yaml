@@ -1,4 +1,5 @@
-mission: smoke
+# Smoke test: two seconds of flight (hover, then a small rotation of the rotary mechanism).
+mission: hover_smoke
 robot: {mount: flying, start: {position_m: [0, 0, 1.5]}}
 phases:
   - {type: hover, duration_s: 1.0}
