@@ -15,6 +15,8 @@ EXPERIMENTS: dict[str, str] = {
     "workspace": "aersom_twin.experiments.workspace",
     "robust-flight": "aersom_twin.experiments.robust_flight",
     "hysteresis": "aersom_twin.experiments.hysteresis",
+    "arm-ablation": "aersom_twin.experiments.arm_ablation",
+    "arm-dynamic": "aersom_twin.experiments.arm_dynamic",
     "stiffness": "aersom_twin.experiments.stiffness",
     "load": "aersom_twin.experiments.load",
 }

@@ -45,10 +45,10 @@ MODES = ("rl_adaptive", "pid_eupi", "pid")
 
 # [k_p0 (kPa/mm), lambda_1 (kPa/mm), lambda_2 (-), lambda_3 (mm)]
 DEFAULT_ACTIONS: tuple[tuple[float, float, float, float], ...] = (
-    (1.2, 1.6, 0.1, 3.0),  # A1 aggressive: 1.2 -> 3.0 kPa/mm, knee at 3 mm
-    (1.0, 1.0, 0.1, 1.5),  # A2
-    (0.8, 0.6, 0.1, 0.8),  # A3
-    (0.5, 0.4, 0.1, 0.4),  # A4 gentle, for the +-0.5 mm band
+    (0.1, 20.0, 0.1, 20.0),  # A1: saturates the valves above ~8 mm, 0.1 kPa/mm below 2 mm
+    (0.1, 8.0, 0.1, 12.0),  # A2: 3 kPa/mm at 10 mm, 0.5 at 4 mm
+    (0.1, 1.5, 0.1, 4.0),  # A3: 0.6 kPa/mm at 4 mm, 0.2 at 1 mm
+    (0.05, 0.5, 0.1, 2.0),  # A4: gentlest, 0.1 kPa/mm at 1 mm
 )
 
 
@@ -67,9 +67,9 @@ class ArmControllerConfig:
     rate_hz: float = ARM_CONTROL.rate_hz
     k_i: float = SOFT_ARM.k_i  # Table_Parameter
     k_d: float = SOFT_ARM.k_d  # Table_Parameter
-    # assumed: the fixed gain of the two ablation baselines, the midpoint of the action curves'
-    # small-error gains (A2's k_p at 2 mm); stated in the experiment report.
-    k_p_fixed: float = 1.2
+    # assumed: the fixed gain of the two ablation baselines (kPa/mm), the best of a scan on the
+    # twin's bench for PID + EUPI (the loop oscillates from ~0.9 kPa/mm); stated in the report.
+    k_p_fixed: float = 0.1
     actions: tuple[tuple[float, float, float, float], ...] = DEFAULT_ACTIONS
     sarsa: SarsaConfig = field(default_factory=SarsaConfig)
     learning: bool = True

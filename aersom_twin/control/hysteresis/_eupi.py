@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -95,122 +95,125 @@ class EUPIParams:
         return float(np.min(self.a0 + dw))
 
 
-def _op_step(z: float, g: float, c: float, d: float, prev: float) -> float:
-    """One step of G_{g,c,d}: max(c (z - g), min(d (z + g), prev))."""
-    lo = c * (z - g)
-    hi = d * (z + g)
-    v = hi if prev > hi else prev
-    return lo if lo > v else v
-
-
-@dataclass
 class EUPIModel:
     """Runtime EUPI model with operator memory. ``step(x)`` advances the memory and returns y;
     ``evaluate(xs)`` runs a whole series from the current memory; ``inverse_step(y)`` returns the
-    input x that makes the model output y from the current memory (and commits it)."""
+    input x that makes the model output y from the current memory (and commits it).
 
-    params: EUPIParams
-    _play: np.ndarray = field(init=False, repr=False)
-    _upi: np.ndarray = field(init=False, repr=False)
+    The per-step work is a handful of operators, so it runs on Python floats (no numpy overhead).
+    """
 
-    def __post_init__(self) -> None:
-        p = self.params
-        self._pg = np.asarray(p.play_thresholds, float)
-        self._pb = np.asarray(p.play_weights, float)
-        self._ug = np.asarray(p.upi_thresholds, float)
-        self._uc = np.asarray(p.upi_c, float)
-        self._ud = 1.0 / self._uc if self._uc.size else self._uc
-        self._uw = np.asarray(p.upi_weights, float)
-        self._poly = np.asarray(p.poly_weights, float)
+    def __init__(self, params: EUPIParams) -> None:
+        self.params = params
+        p = params
+        # operators as (gamma, c, d, weight): the play part has c = d = 1
+        self._opsdef = tuple((float(g), 1.0, 1.0, float(b)) for g, b in zip(p.play_thresholds, p.play_weights)) + tuple(
+            (float(g), float(c), 1.0 / float(c), float(w)) for g, c, w in zip(p.upi_thresholds, p.upi_c, p.upi_weights)
+        )
+        self._n_play = len(p.play_thresholds)
+        self._poly = tuple(float(w) for w in p.poly_weights)
+        self._a0, self._w0 = float(p.a0), float(p.w0)
+        self._off, self._scale = float(p.input_offset), float(p.input_scale)
         self.reset()
 
     # ---- memory -------------------------------------------------------------------------
     def reset(self, x0: float | None = None) -> None:
         """Zero operator memory (the 'virgin' state at z = 0), then apply x0 if given."""
-        self._play = np.zeros(self._pg.size)
-        self._upi = np.zeros(self._ug.size)
+        self._mem = [0.0] * len(self._opsdef)
         if x0 is not None:
             self.step(x0)
 
     @property
     def memory(self) -> tuple[np.ndarray, np.ndarray]:
         """Copies of the operator outputs (play (N_c,), unparallel (N_u,))."""
-        return self._play.copy(), self._upi.copy()
+        m = np.array(self._mem, float)
+        return m[: self._n_play], m[self._n_play :]
 
     def set_memory(self, play: np.ndarray, upi: np.ndarray) -> None:
-        self._play = np.array(play, float).reshape(self._pg.shape)
-        self._upi = np.array(upi, float).reshape(self._ug.shape)
+        mem = [float(v) for v in np.ravel(play)] + [float(v) for v in np.ravel(upi)]
+        if len(mem) != len(self._opsdef):
+            raise ValueError(f"memory must hold {len(self._opsdef)} operator outputs")
+        self._mem = mem
 
     # ---- forward ------------------------------------------------------------------------
     def _z(self, x: float) -> float:
-        return (float(x) - self.params.input_offset) / self.params.input_scale
+        return (float(x) - self._off) / self._scale
 
-    def _ops(self, z: float) -> tuple[np.ndarray, np.ndarray]:
-        play = np.maximum(z - self._pg, np.minimum(z + self._pg, self._play))
-        upi = np.maximum(self._uc * (z - self._ug), np.minimum(self._ud * (z + self._ug), self._upi))
-        return play, upi
+    def _ops(self, z: float) -> list[float]:
+        out = []
+        for (g, c, d, _), prev in zip(self._opsdef, self._mem):
+            hi = d * (z + g)
+            v = hi if prev > hi else prev
+            lo = c * (z - g)
+            out.append(lo if lo > v else v)
+        return out
 
-    def _poly_val(self, z: float) -> float:
-        p = self.params
-        return p.a0 * z + float(sum(w * z ** (m + 2) for m, w in enumerate(self._poly))) + p.w0
-
-    def _output(self, z: float, play: np.ndarray, upi: np.ndarray) -> float:
-        return self._poly_val(z) + float(self._pb @ play) + float(self._uw @ upi)
+    def _output(self, z: float, ops: list[float]) -> float:
+        y = self._a0 * z + self._w0
+        zp = z
+        for w in self._poly:
+            zp *= z
+            y += w * zp
+        for (_, _, _, w), o in zip(self._opsdef, ops):
+            y += w * o
+        return y
 
     def peek(self, x: float) -> float:
         """Output for input x from the current memory, without committing it."""
         z = self._z(x)
-        play, upi = self._ops(z)
-        return self._output(z, play, upi)
+        return self._output(z, self._ops(z))
 
     def step(self, x: float) -> float:
         """Advance the memory with input x; return the output y."""
         if not math.isfinite(float(x)):
             raise ValueError(f"EUPI input must be finite, got {x!r}")
         z = self._z(x)
-        self._play, self._upi = self._ops(z)
-        return self._output(z, self._play, self._upi)
+        self._mem = self._ops(z)
+        return self._output(z, self._mem)
 
     def evaluate(self, xs: np.ndarray) -> np.ndarray:
         """Run a series (n,) from the current memory (which it advances); returns y (n,)."""
         xs = np.asarray(xs, float)
         if xs.ndim != 1:
             raise ValueError(f"evaluate expects a 1-D series, got shape {xs.shape}")
-        return np.array([self.step(x) for x in xs])
+        return np.array([self.step(x) for x in xs.tolist()])
 
     # ---- inverse ------------------------------------------------------------------------
     def _slope(self, z: float) -> float:
         """dy/dz at z from the current memory (the edge each operator sits on; one-sided at kinks)."""
-        p = self.params
-        s = p.a0 + float(sum((m + 2) * w * z ** (m + 1) for m, w in enumerate(self._poly)))
-        hi = np.minimum(z + self._pg, self._play)
-        s += float(self._pb @ (((z - self._pg) >= hi) | ((z + self._pg) < self._play)))
-        hi_u = np.minimum(self._ud * (z + self._ug), self._upi)
-        on_lo = (self._uc * (z - self._ug)) >= hi_u
-        on_hi = ~on_lo & ((self._ud * (z + self._ug)) < self._upi)
-        s += float(self._uw @ (self._uc * on_lo + self._ud * on_hi))
+        s = self._a0
+        zp = 1.0
+        for m, w in enumerate(self._poly):
+            s += (m + 2) * w * zp * z
+            zp *= z
+        for (g, c, d, w), prev in zip(self._opsdef, self._mem):
+            hi = d * (z + g)
+            v = hi if prev > hi else prev
+            if c * (z - g) >= v:
+                s += w * c
+            elif hi < prev:
+                s += w * d
         return s
 
     def inverse_peek(self, y: float, tol: float = 1e-12) -> float:
         """The input x in ``input_range`` whose output from the current memory is y (clamped to
         the range ends when y is outside what the range reaches). Memory is not changed."""
-        if not math.isfinite(float(y)):
+        y = float(y)
+        if not math.isfinite(y):
             raise ValueError(f"EUPI inverse target must be finite, got {y!r}")
         lo_x, hi_x = self.params.input_range
         if not (math.isfinite(lo_x) and math.isfinite(hi_x)):
             raise ValueError("the inverse needs a finite input_range")
-        s = self.params.input_scale
         zl, zh = self._z(lo_x), self._z(hi_x)
-        fl = self._output(zl, *self._ops(zl)) - y
-        fh = self._output(zh, *self._ops(zh)) - y
+        fl = self._output(zl, self._ops(zl)) - y
+        fh = self._output(zh, self._ops(zh)) - y
         if fl >= 0.0:
             return lo_x
         if fh <= 0.0:
             return hi_x
         z = zl + (zh - zl) * (-fl) / (fh - fl)  # secant start
         for _ in range(100):
-            play, upi = self._ops(z)
-            f = self._output(z, play, upi) - y
+            f = self._output(z, self._ops(z)) - y
             if abs(f) <= tol:
                 break
             if f > 0.0:
@@ -219,10 +222,9 @@ class EUPIModel:
                 zl = z
             if zh - zl <= 1e-15:
                 break
-            dz = -f / max(self._slope(z), 1e-12)
-            zn = z + dz
+            zn = z - f / max(self._slope(z), 1e-12)
             z = zn if zl < zn < zh else 0.5 * (zl + zh)
-        return self.params.input_offset + s * z
+        return self._off + self._scale * z
 
     def inverse_step(self, y: float) -> float:
         """The input that produces y (see :meth:`inverse_peek`); commits it to the memory."""

@@ -1,0 +1,150 @@
+"""Static end tracking of the soft arm, ablation of fig_Exp2_1 (End Tracking Test of Soft Robotic Arm).
+
+The vehicle is on the test stand with the rotary mechanism fixed at -90 deg (arm pointing up) and
+the stiffening layer unjammed (the arm must move). Three tip targets in S0 (inside the
+workspace: the tips of admissible chamber-length triples) are tracked in sequence, ``SEGMENT_S``
+each, by three controllers with the same k_i, k_d, anti-windup and derivative filter:
+
+* ``rl_adaptive``: EUPI feedforward + PID with k_p of Eq.ArmControl.4 chosen by Sarsa;
+* ``pid_eupi``:    EUPI feedforward + PID with the fixed ``K_P_FIXED``;
+* ``pid``:         PID with ``K_P_FIXED``, no feedforward.
+
+The EUPI models come from the isotonic test on the same twin (``experiments.hysteresis``). The
+Sarsa value table starts at zero and is learned on ``TRAIN_TARGETS`` random targets (other
+points, drawn from the seed) before the evaluation, and keeps learning online during it, as the
+paper's controller does; the learned table is part of the report. Metrics use the true tip
+(ground truth) in S0: RMS of the tip error over the whole run, the settling time (after each
+target switch, until the error stays within ``SETTLE_BAND_MM``; the segment length if never),
+and the final error (mean over the last second of each segment), each averaged over targets.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from aersom_twin.arm import T_BM, T_MS0, forward_kinematics
+from aersom_twin.control.arm import ArmController, ArmControllerConfig, SarsaAgent, SarsaConfig
+from aersom_twin.experiments import render_rows
+from aersom_twin.experiments.hysteresis import identify_twin_chambers, make_bench_twin
+from aersom_twin.params import ARM_CONTROL
+
+# tips of these chamber-length triples (mm) are the three targets
+TARGET_LENGTHS_MM = ((150.0, 160.0, 156.0), (160.0, 150.0, 152.0), (152.0, 156.0, 148.0))
+SEGMENT_S = 8.0
+SETTLE_BAND_MM = 1.0
+FINAL_WINDOW_S = 1.0
+TRAIN_TARGETS = 16
+TRAIN_SEGMENT_S = 4.0
+TRAIN_EPSILON = 0.1
+# assumed: the fixed k_p (kPa/mm) of both baselines: the best of a scan {0.1, 0.3, 0.6, 0.9} for
+# PID + EUPI on this bench (>= 0.9 the loop oscillates); plain PID gets the same value.
+K_P_FIXED = 0.1
+CONTROLLERS = ("rl_adaptive", "pid_eupi", "pid")
+
+
+def tip_in_S0(state) -> np.ndarray:
+    """True arm tip (3,) in S0 from a TwinState (vehicle pose, rotary angle, p_IS1)."""
+    T = np.eye(4)
+    T[:3, :3] = state.vehicle.R_IB
+    T[:3, 3] = state.vehicle.p_IB
+    T = T @ T_BM(state.eta_rad) @ T_MS0()
+    return T[:3, :3].T @ (np.asarray(state.p_IS1) - T[:3, 3])
+
+
+def targets_S0() -> list[np.ndarray]:
+    return [forward_kinematics(np.array(l) / 1000.0)[1] for l in TARGET_LENGTHS_MM]
+
+
+def controller_config(mode: str, *, learning: bool = True, epsilon: float | None = None) -> ArmControllerConfig:
+    sarsa = SarsaConfig() if epsilon is None else SarsaConfig(epsilon=epsilon)
+    return ArmControllerConfig(mode=mode, k_p_fixed=K_P_FIXED, sarsa=sarsa, learning=learning)
+
+
+def train_agent(models, seed: int, agent: SarsaAgent | None = None) -> SarsaAgent:
+    """Sarsa training of the rl_adaptive controller on random admissible targets."""
+    rng = np.random.default_rng(seed + 7919)
+    twin = make_bench_twin(seed + 1)
+    ctl = ArmController(controller_config("rl_adaptive", epsilon=TRAIN_EPSILON), hysteresis=models, agent=agent, rng=rng)
+    twin.set_loops(arm=ctl)
+    for _ in range(TRAIN_TARGETS):
+        lengths = rng.uniform(147.0, 163.0, 3) / 1000.0
+        twin.set_arm_target(forward_kinematics(lengths)[1])
+        twin.step(TRAIN_SEGMENT_S)
+    return ctl.agent
+
+
+def track(ctl: ArmController, seed: int, targets: list[np.ndarray], segment_s: float = SEGMENT_S) -> np.ndarray:
+    """Run the target sequence; returns the true tip error (n_targets, n_samples) in mm at 20 Hz."""
+    twin = make_bench_twin(seed)
+    twin.set_loops(arm=ctl)
+    dt = 1.0 / ARM_CONTROL.rate_hz
+    n = int(round(segment_s / dt))
+    err = np.zeros((len(targets), n))
+    for i, tg in enumerate(targets):
+        twin.set_arm_target(tg)
+        for k in range(n):
+            st = twin.step(dt)
+            err[i, k] = np.linalg.norm(tip_in_S0(st) - tg) * 1000.0
+            if not math.isfinite(err[i, k]):
+                raise RuntimeError("the twin diverged during the tracking run")
+    return err
+
+
+def metrics(err_mm: np.ndarray, dt: float = 1.0 / ARM_CONTROL.rate_hz) -> dict:
+    settle = []
+    for e in err_mm:
+        out = np.nonzero(e > SETTLE_BAND_MM)[0]
+        settle.append(0.0 if out.size == 0 else (out[-1] + 1) * dt)
+    n_final = int(round(FINAL_WINDOW_S / dt))
+    return {
+        "rms_error_mm": round(float(np.sqrt(np.mean(err_mm**2))), 3),
+        "settling_time_s": round(float(np.mean(settle)), 3),
+        "final_error_mm": round(float(np.mean(err_mm[:, -n_final:])), 3),
+        "settling_time_per_target_s": [round(s, 3) for s in settle],
+        "settled_all": bool(all(s < err_mm.shape[1] * dt for s in settle)),
+    }
+
+
+def run(seed: int = 0) -> dict:
+    models, _ = identify_twin_chambers(seed)
+    agent = train_agent(models, seed)
+    targets = targets_S0()
+    out = {}
+    for mode in CONTROLLERS:
+        ctl = ArmController(controller_config(mode), hysteresis=None if mode == "pid" else models,
+                            agent=agent if mode == "rl_adaptive" else None, rng=np.random.default_rng(seed))
+        out[mode] = metrics(track(ctl, seed, targets))
+    return {
+        "experiment": "arm-ablation",
+        "seed": seed,
+        "controllers": out,
+        "targets_S0_mm": [[round(float(v) * 1000.0, 2) for v in t] for t in targets],
+        "k_p_fixed": K_P_FIXED,
+        "settle_band_mm": SETTLE_BAND_MM,
+        "value_table": np.round(agent.V, 4).tolist(),
+    }
+
+
+def passed(report: dict) -> bool:
+    c = report["controllers"]
+    rl, fe, pid = c["rl_adaptive"], c["pid_eupi"], c["pid"]
+    return (
+        rl["rms_error_mm"] < min(fe["rms_error_mm"], pid["rms_error_mm"])
+        and rl["settling_time_s"] < min(fe["settling_time_s"], pid["settling_time_s"])
+        and fe["rms_error_mm"] < pid["rms_error_mm"]
+        and fe["settling_time_s"] < pid["settling_time_s"]
+    )
+
+
+def render(report: dict) -> str:
+    rows = []
+    for name in CONTROLLERS:
+        m = report["controllers"][name]
+        rows.append((name, f"{m['rms_error_mm']:.2f}", f"{m['settling_time_s']:.2f}    {m['final_error_mm']:.2f}"))
+    return render_rows(
+        f"Soft-arm static end tracking ablation (fig_Exp2_1), seed {report['seed']}; paper: RL best, then PID+EUPI, then PID",
+        rows,
+        ("controller", "RMS mm", "settle s  final mm"),
+    )

@@ -1,0 +1,85 @@
+"""Dynamic end tracking of the soft arm (fig_Exp2_2, End Tracking Test of Soft Robotic Arm).
+
+The vehicle is on the test stand; the rotary mechanism starts at -90 deg (arm up) and is commanded
+-90 -> -60 -> -30 -> 0 deg (its servo profile, Remark 1), ``HOLD_S`` at each angle, while the
+learning-assisted controller (EUPI feedforward identified on this twin + Sarsa-trained gains, as
+in ``arm_ablation``) holds the tip target ``TARGET_LENGTHS_MM`` in S0. Gravity turns from axial to
+lateral on the arm as it goes. The arm converges for ``CONVERGE_S`` first (not counted); each
+stage is from the command of its angle (for -90: the hold before the first move) to the next
+command, and reports the largest deviation of the true tip from the target in S0 (mm).
+
+``LAYER_JAMMED``: the stiffening layer state during the test (the paper's driven state has the
+layer on the arm; see the report for the other state as well).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from aersom_twin.arm import forward_kinematics
+from aersom_twin.control.arm import ArmController
+from aersom_twin.experiments import render_rows
+from aersom_twin.experiments.arm_ablation import controller_config, tip_in_S0, train_agent
+from aersom_twin.experiments.hysteresis import identify_twin_chambers, make_bench_twin
+from aersom_twin.params import ARM_CONTROL
+
+STAGES_DEG = (-90.0, -60.0, -30.0, 0.0)
+TARGET_LENGTHS_MM = (155.0, 155.0, 155.0)
+CONVERGE_S = 6.0
+HOLD_S = 5.0
+PAPER_MAX_DEVIATION_MM = 4.8
+
+
+def stage_deviation(twin, ctl, target: np.ndarray, jam_after_converge: bool) -> dict[str, float]:
+    dt = 1.0 / ARM_CONTROL.rate_hz
+    twin.set_loops(arm=ctl)
+    twin.set_arm_target(target)
+    twin.step(CONVERGE_S)
+    if jam_after_converge:
+        twin.set_command(jam=True)
+    out: dict[str, float] = {}
+    for k, deg in enumerate(STAGES_DEG):
+        if k > 0:
+            twin.set_command(eta_target_rad=math.radians(deg))
+        worst = 0.0
+        for _ in range(int(round(HOLD_S / dt))):
+            st = twin.step(dt)
+            d = float(np.linalg.norm(tip_in_S0(st) - target)) * 1000.0
+            if not math.isfinite(d):
+                raise RuntimeError("the twin diverged during the dynamic tracking run")
+            worst = max(worst, d)
+        out[f"{deg:.0f}"] = round(worst, 3)
+    return out
+
+
+def run(seed: int = 0) -> dict:
+    models, _ = identify_twin_chambers(seed)
+    agent = train_agent(models, seed)
+    target = forward_kinematics(np.array(TARGET_LENGTHS_MM) / 1000.0)[1]
+    res = {}
+    for name, jam in (("unjammed", False), ("jammed_after_converge", True)):
+        twin = make_bench_twin(seed)
+        ctl = ArmController(controller_config("rl_adaptive"), hysteresis=models, agent=agent, rng=np.random.default_rng(seed))
+        res[name] = stage_deviation(twin, ctl, target, jam)
+    return {
+        "experiment": "arm-dynamic",
+        "seed": seed,
+        "max_deviation_mm": res["unjammed"],
+        "max_deviation_jammed_mm": res["jammed_after_converge"],
+        "target_S0_mm": [round(float(v) * 1000.0, 2) for v in target],
+        "paper_max_deviation_mm": PAPER_MAX_DEVIATION_MM,
+    }
+
+
+def passed(report: dict) -> bool:
+    return all(v <= PAPER_MAX_DEVIATION_MM for v in report["max_deviation_mm"].values())
+
+
+def render(report: dict) -> str:
+    rows = [
+        (f"{k} deg", f"<= {report['paper_max_deviation_mm']}", f"{v:.2f}   (jammed after converging: {report['max_deviation_jammed_mm'][k]:.2f})")
+        for k, v in report["max_deviation_mm"].items()
+    ]
+    return render_rows("Soft-arm dynamic end tracking (fig_Exp2_2): max tip deviation per stage (mm)", rows)
