@@ -82,7 +82,7 @@ def calibrate_chamber_force(params: SimArmParams, candidates_n: tuple[float, ...
     best = None
     for f in candidates_n:
         p = replace(params, chamber_force_max_n=f)
-        t = simulated_tips(sim_arm=p)
+        t = simulated_tips(levels=(0.0, -20.0, -40.0, -60.0), settle_s=1.2, sim_arm=p)
         size = (t.max(axis=0) - t.min(axis=0)) * 1000
         err = max(abs(size[i] / v - 1) for i, v in enumerate(PAPER_WORKSPACE_MM.values()))
         print(f"  chamber force {f} N: workspace {size.round(1)} mm, worst error {100 * err:.1f} %", file=sys.stderr)
