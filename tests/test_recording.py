@@ -173,3 +173,10 @@ def test_index_lists_runs_and_refreshes(tmp_path):
     assert math.isclose(rows[0]["duration_s"], 19 * 0.005)
     idx = json.loads((tmp_path / "index.json").read_text())
     assert len(idx["recordings"]) == 2
+
+
+def test_stored_schemas_are_the_official_foxglove_definitions():
+    pytest.importorskip("foxglove_schemas_protobuf")
+    from aersom_twin.recording._gen_foxglove_schemas import generate
+
+    assert generate() == fg.SCHEMAS
