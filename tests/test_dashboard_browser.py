@@ -37,32 +37,124 @@ def scene_coverage(img: np.ndarray) -> float:
     return float(np.mean(diff > 60))
 
 
+SHORT_MISSION = """mission: short_hover
+robot: {mount: flying, start: {position_m: [0, 0, 1.4]}}
+phases:
+  - {type: hover, duration_s: 0.6}
+  - {type: rotate, eta_deg: 10, timeout_s: 5}
+"""
+
+# The default camera looks at this point (twin_setup.LiveSetup): a patch through it lies under
+# the canvas centre.
+CAMERA_LOOK_AT = (0.5, 0.0, 1.25)
+
+
+def patch_xyz(center, n: int = 45, size_m: float = 0.5) -> str:
+    """A curved patch (cylinder of radius 1 m about z) through ``center``, facing -x, XYZ text."""
+    y, z = np.meshgrid(np.linspace(-size_m / 2, size_m / 2, n), np.linspace(-size_m / 2, size_m / 2, n))
+    x = 1.0 - np.sqrt(1.0 - y**2)
+    P = np.stack([x.ravel(), y.ravel(), z.ravel()], 1) + np.asarray(center)
+    return "\n".join(f"{a:.6f} {b:.6f} {c:.6f}" for a, b, c in P) + "\n"
+
+
 @pytest.fixture(scope="module")
 def served(tmp_path_factory):
     root = tmp_path_factory.mktemp("serve")
     missions, recordings = root / "missions", root / "recordings"
     missions.mkdir()
     recordings.mkdir()
-    sp = ServeProcess(missions=missions, recordings=recordings)
+    (missions / "a_short.yaml").write_text(SHORT_MISSION)
+    sp = ServeProcess(missions=missions, recordings=recordings, extra=["--max-upload-mb", "0.5"])
     try:
         sp.wait_ready()
-        sp.missions, sp.recordings = missions, recordings
+        sp.root, sp.missions, sp.recordings = root, missions, recordings
         yield sp
     finally:
         sp.stop()
 
 
+@pytest.fixture(scope="module")
+def page(served):
+    with chromium_page(served.url, width=1000, height=640) as pg:
+        pg.get_by_text("Sim time").first.wait_for(timeout=60_000)
+        yield pg
+
+
 def wait_text(page, text: str, timeout_s: float = 30.0):
-    page.get_by_text(text).first.wait_for(timeout=timeout_s * 1000)
+    """Wait until a visible element shows ``text`` (hidden tabs keep theirs in the DOM)."""
+    page.get_by_text(text).filter(visible=True).first.wait_for(timeout=timeout_s * 1000)
 
 
-def test_scene_shows_the_robot(served):
-    with chromium_page(served.url) as page:
-        wait_text(page, "Sim time", 60)
-        time.sleep(3.0)  # meshes arrive after the GUI; let a few frames render
-        img = canvas_pixels(page.screenshot())
-        cov = scene_coverage(img)
-        Path("/tmp/aersom_dashboard_scene.png").write_bytes(page.screenshot())
-        assert cov > 0.02, f"canvas looks blank: only {cov:.2%} of it differs from the background"
-        # the robot's colours: many distinct shades (lit 3D geometry), not a flat fill
-        assert len(np.unique(img.reshape(-1, 3) // 16, axis=0)) > 20
+def sim_time(page) -> float:
+    import re
+
+    body = page.inner_text("body")
+    m = re.search(r"Sim time\s+([0-9.]+)\s*s", body)
+    assert m, "status panel shows no sim time"
+    return float(m.group(1))
+
+
+def upload(page, path: Path) -> None:
+    with page.expect_file_chooser() as fc:
+        page.get_by_role("button", name="Upload cloud").click()
+    fc.value.set_files(str(path))
+
+
+def test_scene_shows_the_robot(page):
+    time.sleep(3.0)  # meshes arrive after the GUI; let a few frames render
+    png = page.screenshot()
+    Path("/tmp/aersom_dashboard_scene.png").write_bytes(png)
+    img = canvas_pixels(png)
+    cov = scene_coverage(img)
+    assert cov > 0.02, f"canvas looks blank: only {cov:.2%} of it differs from the background"
+    # lit 3D geometry: many distinct shades, not a flat fill
+    assert len(np.unique(img.reshape(-1, 3) // 16, axis=0)) > 20
+    # the default scene has the sample cloud loaded
+    page.get_by_role("tab", name="Perception").click()
+    wait_text(page, "blade_d435i.ply", 20)
+
+
+def test_mission_launched_from_the_gui_completes_and_is_recorded(page, served):
+    page.get_by_role("tab", name="Mission").click()
+    wait_text(page, "valid")
+    page.get_by_role("button", name="Launch").click()
+    wait_text(page, "Mission completed", 60)
+    assert list(served.recordings.glob("*_short_hover.mcap"))
+    page.get_by_role("tab", name="Recordings").click()
+    wait_text(page, "short_hover", 20)
+    assert "completed" in page.inner_text("body")
+
+
+def test_bad_uploads_notify_and_the_twin_keeps_running(page, served):
+    page.get_by_role("tab", name="Perception").click()
+    t0 = sim_time(page)
+    bad = served.root / "bad.ply"
+    bad.write_bytes(b"ply\nformat ascii 1.0\nelement vertex 3\nend_header\nthis is not a number\n")
+    upload(page, bad)
+    wait_text(page, "bad.ply:", 20)
+    big = served.root / "big.xyz"
+    big.write_text("0.1 0.2 0.3\n" * 50_000)  # 0.6 MB > the 0.5 MB limit of this server
+    upload(page, big)
+    wait_text(page, "upload limit", 30)
+    time.sleep(0.5)
+    assert sim_time(page) > t0
+
+
+def test_upload_fit_and_click_the_surface(page, served):
+    cloud = served.root / "patch.xyz"
+    cloud.write_text(patch_xyz(CAMERA_LOOK_AT))
+    page.get_by_role("tab", name="Perception").click()
+    t0 = time.perf_counter()
+    upload(page, cloud)
+    wait_text(page, "upload patch.xyz", 30)
+    t1 = time.perf_counter()
+    page.get_by_role("button", name="Fit NURBS").click()
+    wait_text(page, "Fitted", 60)
+    t2 = time.perf_counter()
+    page.get_by_role("tab", name="Contacts").click()
+    time.sleep(1.0)
+    vp = page.viewport_size
+    page.mouse.click(vp["width"] / 2, vp["height"] / 2)
+    wait_text(page, "Added point 1", 20)
+    print(f"upload {t1 - t0:.1f} s, fit {t2 - t1:.1f} s, click {time.perf_counter() - t2:.1f} s")
+    assert "(none)" not in page.inner_text("body").split("Contact points")[1][:40]

@@ -244,7 +244,10 @@ class LiveTwin:
             if delay > 0:
                 self._stop.wait(delay)
             else:
-                next_wall = now  # overrun: start the next tick now, the clock catch-up below absorbs it
+                # Overrun (catching up): still yield the GIL a moment so the websocket and GUI
+                # threads are served while the twin catches up over the next ticks.
+                next_wall = now
+                self._stop.wait(0.001)
 
     def _tick(self) -> None:
         with self.lock:
@@ -262,7 +265,8 @@ class LiveTwin:
                 behind = 0.0
             if self.halted is None and behind > 0:
                 dt_phys = float(getattr(self.driver, "quantum_s", 0.0)) or physics_dt(twin)
-                n = int(behind / dt_phys + 1e-9)
+                # at most a few ticks of sim per tick: catch-up is spread out, the lock is held briefly
+                n = int(min(behind, 4.0 * self.tick_s) / dt_phys + 1e-9)
                 if n > 0:
                     try:
                         self.driver.step(n * dt_phys)

@@ -70,7 +70,7 @@ class PerceptionPanel:
         self.info = gui.add_markdown("No point cloud loaded.")
         limit_mb = self.cfg.max_upload_bytes / 2**20
         self.upload = gui.add_upload_button(
-            f"Upload cloud (≤ {limit_mb:.0f} MB)", icon="upload", mime_type="*/*",
+            f"Upload cloud (≤ {limit_mb:g} MB)", icon="upload", mime_type="*/*",
             hint="PLY, PCD, XYZ/PTS/TXT or NPY; points in metres",
         )
         self.sample_btn = gui.add_button("Use sample cloud", icon="cloud")
@@ -163,7 +163,7 @@ class PerceptionPanel:
         suffix = Path(name).suffix.lower()
         if len(content) > self.cfg.max_upload_bytes:
             raise UserError(
-                f"{name}: {len(content) / 2**20:.1f} MB is over the {self.cfg.max_upload_bytes / 2**20:.0f} MB upload "
+                f"{name}: {len(content) / 2**20:.2f} MB is over the {self.cfg.max_upload_bytes / 2**20:g} MB upload "
                 "limit; down-sample the cloud first. Nothing was changed."
             )
         if suffix not in UPLOAD_SUFFIXES:
@@ -171,15 +171,18 @@ class PerceptionPanel:
         with tempfile.TemporaryDirectory(prefix="aersom-upload-") as d:
             path = Path(d) / f"upload{suffix}"
             path.write_bytes(content)
-            cloud = self._load(path, name)
+            cloud = self._load(path, name, max_bytes=self.cfg.max_upload_bytes)
         self._set_cloud(cloud, f"upload `{name}`", client=client)
 
-    def _load(self, path: Path, shown_name: str):
+    def _load(self, path: Path, shown_name: str, *, max_bytes: int | None = None):
         from aersom_twin.dashboard.app import UserError
 
         CloudError = P.get("CloudError")
+        limits = {"max_points": self.cfg.max_cloud_points}
+        if max_bytes is not None:
+            limits["max_bytes"] = max_bytes
         try:
-            cloud = P.get("load_cloud")(path, max_bytes=self.cfg.max_upload_bytes, max_points=self.cfg.max_cloud_points)
+            cloud = P.get("load_cloud")(path, **limits)
         except CloudError as exc:
             raise UserError(f"{shown_name}: {str(exc).replace(path.name, shown_name)}. Nothing was changed.") from exc
         except Exception as exc:  # open3d/numpy parse errors of a malformed file
