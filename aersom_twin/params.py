@@ -225,7 +225,8 @@ class LayerStiffness:
     stiffness depends on the bend state of the rest shape (straight -> 90 deg, blended by
     (theta/90deg)^2) and on direction (in/out of the bending plane), and hardens with deflection
     from the rest shape: k_secant = k (1 + (dq / hardening_rad)^2); a negative hardening_rad
-    softens instead: k / (1 + (dq / hardening_rad)^2) (jammed layers start to slip)."""
+    softens instead: k_f + (k - k_f) / (1 + (dq / hardening_rad)^2) with k_f the unjammed
+    straight stiffness (jammed layers start to slip but keep the elastomer's stiffness)."""
 
     bend_straight_Nm_rad: float
     bend_in_plane_90_Nm_rad: float

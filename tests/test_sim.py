@@ -112,7 +112,7 @@ def test_tendon_lengths_match_constant_curvature():
     for cmd in ([-60.0, 0.0, 0.0], [-40.0, -20.0, 0.0], [-15.0, -50.0, -30.0]):
         tw.set_command(chamber_pressure_cmd_kpa=np.array(cmd))
         s = tw.step(2.0)
-        arc = arc_from_tip(tw._p_S0S1())
+        arc = arc_from_tip(tw.tip_in_S0())
         expected = lengths_from_arc(arc)
         assert np.max(np.abs(s.chamber_length_m - expected)) < 1e-3, (cmd, s.chamber_length_m, expected)
         assert s.arc[2] > math.radians(10)
@@ -125,10 +125,10 @@ def test_jamming_stiffens_and_holds_shape():
     load = np.array([1.0, 0.0, 0.0])
 
     def deflection():
-        p0 = tw._p_S0S1()
+        p0 = tw.tip_in_S0()
         tw.set_tip_force(load)
         tw.step(1.0)
-        d = np.linalg.norm(tw._p_S0S1() - p0)
+        d = np.linalg.norm(tw.tip_in_S0() - p0)
         tw.set_tip_force(np.zeros(3))
         tw.step(1.0)
         return d
@@ -247,3 +247,46 @@ def test_end_effector_contact_force_points_out_of_the_obstacle():
     s = tw.step(0.5)
     assert s.contact_force_I_n[2] > 0.5
     assert abs(s.contact_force_I_n[2]) > 3 * np.linalg.norm(s.contact_force_I_n[:2])
+
+
+class _CountingFlight:
+    rate_hz = 200.0
+
+    def __init__(self, speeds):
+        self.speeds, self.calls = speeds, []
+
+    def update(self, sensors, reference):
+        self.calls.append(sensors.t_s)
+        return self.speeds
+
+
+class _CountingArm:
+    rate_hz = 20.0
+
+    def __init__(self):
+        self.calls = []
+
+    def update(self, sensors, target):
+        self.calls.append(sensors.t_s)
+        return np.array([-20.0, 0.0, 0.0])
+
+
+def test_loops_run_at_their_rates_on_sensor_data():
+    tw = Twin(TwinConfig(on_stand=True))
+    tw.reset(0, on_stand=True)
+    fl, arm = _CountingFlight(np.full(6, 300.0)), _CountingArm()
+    tw.set_loops(flight=fl, arm=arm)
+    s = tw.step(0.5)
+    assert len(fl.calls) == 100 and len(arm.calls) == 10
+    assert np.allclose(np.diff(fl.calls), 0.005) and np.allclose(np.diff(arm.calls), 0.05)
+    assert np.allclose(s.rotor_speed_rad_s, 300.0, atol=1.0)  # motor lag 40 ms settled after 0.5 s
+    assert s.chamber_pressure_kpa[0] < -10.0
+
+
+def test_bench_push_and_load_match_paper():
+    from aersom_twin.sim.bench import load_test, push_test
+
+    f = push_test("free_hanging", "unjammed", max_mm=20, step_mm=5.0, settle_s=0.4)["force_n"][-1]
+    assert f == pytest.approx(1.491, rel=0.15)
+    diff = load_test(0.15, False)["droop_mm"] - load_test(0.15, True)["droop_mm"]
+    assert diff == pytest.approx(16.0, rel=0.25)

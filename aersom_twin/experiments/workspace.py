@@ -40,11 +40,11 @@ def simulated_tips(levels=PRESSURE_LEVELS_KPA, settle_s: float = SETTLE_S, sim_a
     twin.reset(0, jammed=False)
     twin.set_command(jam=False, eta_target_rad=math.pi / 2)
     twin.step(0.5)
-    tips = [twin._p_S0S1()]
+    tips = [twin.tip_in_S0()]
     for p in itertools.product(levels, repeat=3):
         twin.set_command(chamber_pressure_cmd_kpa=np.array(p, float))
         twin.step(settle_s)
-        tips.append(twin._p_S0S1())
+        tips.append(twin.tip_in_S0())
     return np.array(tips)
 
 

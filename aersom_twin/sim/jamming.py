@@ -6,7 +6,9 @@ shape to the straight arm (or to a fixture's shape, for the bench tests).
 The hinge stiffness depends on the bend state of the rest shape (blend (theta/90deg)^2 between the
 straight and the 90 deg values), on direction (in / out of the bending plane) and hardens with
 the deflection from the rest shape (secant k (1 + (dq/q_c)^2) for q_c > 0, softening
-k / (1 + (dq/q_c)^2) for q_c < 0, refreshed every physics step).
+k_f + (k - k_f) / (1 + (dq/q_c)^2) for q_c < 0 with k_f the unjammed straight stiffness, so a
+slipping layer never gets softer than the arm without it and never snaps through; refreshed
+every physics step).
 """
 
 from __future__ import annotations
@@ -101,9 +103,10 @@ class StiffeningLayer:
         if qc > 0:  # hardening (chain-mail drawn taut)
             m.jnt_stiffness[self.jnt_x] = self._kx * (1.0 + dx * dx)
             m.jnt_stiffness[self.jnt_y] = self._ky * (1.0 + dy * dy)
-        else:  # softening (jammed layers begin to slip)
-            m.jnt_stiffness[self.jnt_x] = self._kx / (1.0 + dx * dx)
-            m.jnt_stiffness[self.jnt_y] = self._ky / (1.0 + dy * dy)
+        else:  # softening (jammed layers begin to slip) down to the elastomer's own stiffness
+            kf = min(self.params.unjammed.bend_straight_Nm_rad, self._kx, self._ky)
+            m.jnt_stiffness[self.jnt_x] = kf + (self._kx - kf) / (1.0 + dx * dx)
+            m.jnt_stiffness[self.jnt_y] = kf + (self._ky - kf) / (1.0 + dy * dy)
 
     def set_jammed(self, jammed: bool, qpos: np.ndarray, gravity_qfrc: np.ndarray | None = None) -> None:
         """Jam: hold the current shape (qpos_spring <- qpos). The layer locks the stress the

@@ -77,9 +77,19 @@ class Twin:
     """The digital twin. Typical use::
 
         twin = Twin(TwinConfig(), flight=controller, arm=arm_controller)
-        twin.reset(seed=0)
+        twin.reset(seed=0, rotor_speed_rad_s=twin.hover_rotor_speeds())
         twin.set_flight_reference(FlightReference(p_IB_d=np.array([0, 0, 1.0])))
         state = twin.step(5.0)
+
+    API: ``reset(seed, *, p_IB_m, yaw_rad, eta_rad, on_stand, rotor_speed_rad_s, jammed)``;
+    ``step(duration_s=None) -> TwinState`` (one physics step by default); ``state()``;
+    ``sensors()`` (delayed, noisy; pure: draws no random numbers); ``set_command(cmd | **fields)``
+    and ``command``; ``set_flight_reference``/``set_arm_target``/``set_loops`` (controllers run at
+    their ``rate_hz`` on ``sensors()``); ``add_disturbance(ExternalForce)``, ``set_tip_force``,
+    ``clear_disturbances``; ``set_on_stand(bool)``; ``set_stiffening_layer(bool)``;
+    ``hover_wrench_B``/``hover_rotor_speeds``; ``tip_in_S0``, ``chamber_lengths_m``;
+    ``body_poses()``/``body_meshes()`` for drawing; ``warnings()``; ``model``/``data``/``dt``/``time_s``.
+    Raises ``SimulationError`` when MuJoCo reports an instability.
     """
 
     def __init__(self, config: TwinConfig = TwinConfig(), *, flight: FlightLoop | None = None, arm: ArmLoop | None = None) -> None:
@@ -414,6 +424,10 @@ class Twin:
         return self.state()
 
     # ------------------------------------------------------------------ outputs
+    def tip_in_S0(self) -> np.ndarray:
+        """True arm tip S1 in the arm base frame S0 (3,), m."""
+        return self._p_S0S1()
+
     def _p_S0S1(self) -> np.ndarray:
         d = self.data
         R0 = d.xmat[self._id_base].reshape(3, 3)
