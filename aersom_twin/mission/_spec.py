@@ -102,6 +102,8 @@ def _is_optional(tp: Any) -> tuple[bool, Any]:
         args = [a for a in get_args(tp) if a is not type(None)]
         if len(args) == 1 and len(get_args(tp)) == 2:
             return True, args[0]
+        if len(args) > 1 and len(args) == len(get_args(tp)) - 1:  # an optional tagged union
+            return True, Union[tuple(args)]
     return False, tp
 
 

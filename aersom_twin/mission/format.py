@@ -16,6 +16,8 @@ from typing import Literal, Union
 import numpy as np
 
 from aersom_twin.mission._spec import MissionError, json_schema, parse, spec
+from aersom_twin.mission.tasks import (BladeContact, LinePushes, LineResponse, LineServoPulls, LineVerticalPulls,
+                                       PegInHole, Task)
 from aersom_twin.params import END_EFFECTOR, MANIPULATOR, SOFT_ARM, VEHICLE
 
 ETA_LIMIT_DEG = MANIPULATOR.angle_limit_deg
@@ -86,6 +88,7 @@ class Scene:
     cloud: str | None = spec(doc="point-cloud file (.ply/.pcd/.xyz/.npy), relative to the mission file", default=None)
     surface: str | None = spec(doc="fitted surface file (JSON from `aersom-twin fit`), relative to the mission file",
                                default=None)
+    task: Task | None = spec(doc="task object of the paper's manipulation experiments (mission/tasks.py)", default=None)
 
 
 # ----------------------------------------------------------------------------- disturbances
@@ -140,7 +143,7 @@ class RobustFlightPulls:
     kind: Literal["robust_flight_pulls"] = spec(doc="disturbance kind")
 
 
-Disturbance = Union[Pull, RandomPulls, Gust, RobustFlightPulls]
+Disturbance = Union[Pull, RandomPulls, Gust, RobustFlightPulls, LinePushes, LineServoPulls, LineVerticalPulls]
 
 
 # ----------------------------------------------------------------------------- contact targets
@@ -390,7 +393,7 @@ class ArmTipError:
     intervals: tuple[Interval, ...] = spec(doc="rows of the table", min_items=1)
 
 
-Metric = Union[PoseErrorTable, ArmTipError]
+Metric = Union[PoseErrorTable, ArmTipError, LineResponse, BladeContact, PegInHole]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -493,7 +496,7 @@ def _semantic_errors(m: Mission, file: str, base_dir: Path) -> list[str]:
         if names.index(o.name) != i:
             errs.append(f"{file}: scene.objects[{i}].name: {o.name!r} is used twice")
     for j, met in enumerate(m.metrics):
-        for k, iv in enumerate(met.intervals):
+        for k, iv in enumerate(getattr(met, "intervals", ())):
             if iv.end_s <= iv.start_s:
                 errs.append(f"{file}: metrics[{j}].intervals[{k}].end_s: {iv.end_s:g} must be > start_s {iv.start_s:g}")
     return errs

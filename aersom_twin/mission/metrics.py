@@ -104,6 +104,11 @@ def compute_metrics(mission: F.Mission, rows: dict[str, list[dict]]) -> dict:
             t, e = arm_tip_errors(rows.get("/arm", []))
             out["arm_tip_error"] = error_table(t, e, met.intervals, ("e_x_mm", "e_y_mm", "e_z_mm", "e_norm_mm"))
             out["arm_targets"] = arm_target_phases(mission, rows.get("/events", []), t, e)
+        else:
+            from aersom_twin.mission.tasks import compute_task_metric
+
+            key, value = compute_task_metric(met, mission, rows)
+            out[key] = value
     phases = [r for r in rows.get("/events", []) if r["kind"] == "phase_end"]
     out["phases_completed"] = sum(1 for r in phases if r["detail"] == "ok")
     return out

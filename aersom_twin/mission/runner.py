@@ -23,6 +23,7 @@ from aersom_twin.interfaces import ExternalForce, FlightReference, TwinState
 from aersom_twin.mission import format as F
 from aersom_twin.mission import rows as R
 from aersom_twin.mission.phases import OK, Ctx, executor
+from aersom_twin.mission.tasks import LINE_DISTURBANCES, expand_line_disturbance, perceived_mission, scene_objects
 
 TICK_S = 1.0 / R.STATE_HZ
 ARM_EVERY = int(round(R.STATE_HZ / R.ARM_HZ))
@@ -83,6 +84,8 @@ def expand_disturbances(m: F.Mission, seed: int) -> list[tuple[str, ExternalForc
         elif isinstance(d, F.Gust):
             out.append((f"gust {i}", ExternalForce(force_I_n=np.array(d.force_n, float), point_B_m=np.zeros(3),
                                                   start_s=d.start_s, duration_s=d.duration_s, ramp_s=d.duration_s / 2)))
+        elif isinstance(d, LINE_DISTURBANCES):
+            out.extend(expand_line_disturbance(i, d, m, seed))
         elif isinstance(d, F.RobustFlightPulls):
             from aersom_twin.experiments.robust_flight import robust_flight_schedule
 
@@ -156,6 +159,8 @@ class MissionRunner:
         self.loaded = loaded
         self.mission = loaded.mission
         self.seed = int(self.mission.seed if seed is None else seed)
+        self.mission = perceived_mission(self.mission, self.seed)  # peg task: approach targets as perceived
+        self._task_hooks: list = []
         self.sinks = list(sinks)
         self.listeners = list(listeners)
         self.realtime = bool(realtime)
@@ -275,7 +280,8 @@ class MissionRunner:
             flying = rb.mount == "flying"
             cfg = TwinConfig(
                 model=ModelConfig(end_effector=EE_TO_SIM[rb.end_effector], arm_type=rb.arm,
-                                  physics_rate_hz=rb.physics_rate_hz, scene=_scene_objects(m)),
+                                  physics_rate_hz=rb.physics_rate_hz,
+                                  scene=_scene_objects(m) + scene_objects(m, self.loaded.base_dir)),
                 stiffening_layer=rb.layer != "none", on_stand=not flying,
                 p_IB0_m=tuple(rb.start.position_m), yaw0_rad=math.radians(rb.start.yaw_deg),
                 eta0_rad=math.radians(rb.start.eta_deg),
@@ -285,6 +291,9 @@ class MissionRunner:
             hover = twin.hover_rotor_speeds() if flying else None
             twin.reset(self.seed, jammed=rb.layer == "jammed", rotor_speed_rad_s=hover)
             twin.set_command(eta_target_rad=math.radians(rb.start.eta_deg))
+            from aersom_twin.sim.task_objects import task_runtime
+
+            self._task_hooks = task_runtime(twin.model, twin.data, cfg.model.scene)
             flight = self._flight_factory() if flying else None
             arm = self._arm_factory(self.seed) if rb.arm == "soft" else None
             twin.set_loops(flight=flight, arm=arm)
@@ -373,6 +382,8 @@ class MissionRunner:
 
         twin = self.twin
         try:
+            for hook in self._task_hooks:
+                hook.update(twin)
             state = twin.step(TICK_S)
         except SimulationError as exc:
             self._tick += 1
