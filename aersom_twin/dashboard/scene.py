@@ -72,6 +72,7 @@ class SceneSync:
         self.frames_sent = 0
         self.paused = False
         self._handles: dict[str, Any] = {}
+        self.parts: dict[str, list] = {}  # body -> [(rgba, V, F)] as drawn
         self._built_for: Any = None
         self._trail: deque[np.ndarray] = deque(maxlen=trail_length)
         self._trail_handle: Any = None
@@ -98,7 +99,8 @@ class SceneSync:
             for h in self._handles.values():
                 h.remove()
             self._handles.clear()
-            for body, parts in _per_body_parts(meshes).items():
+            self.parts = _per_body_parts(meshes)
+            for body, parts in self.parts.items():
                 node = self.server.scene.add_frame(f"/robot/{body}", show_axes=False)
                 self._handles[body] = node
                 # one mesh per colour inside the body: few nodes, and only the body node moves

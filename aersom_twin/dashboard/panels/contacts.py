@@ -72,6 +72,9 @@ class ContactsPanel:
         self.select = gui.add_dropdown("Contact points", ("(none)",), initial_value="(none)")
         self.delete_btn = gui.add_button("Delete selected", icon="trash")
         self.clear_btn = gui.add_button("Clear all", icon="trash", color="red")
+        self.show_ghost = gui.add_checkbox("Show planned configuration (ghost)", True,
+                                           hint="whole-body redundancy resolution for the selected point")
+        self.ghost_text = gui.add_markdown("")
         with gui.add_folder("Random points", expand_by_default=False):
             self.n_random = gui.add_number("count", 20, min=1, max=200, step=1)
             self.seed = gui.add_number("seed", 0, min=0, max=2**31 - 1, step=1)
@@ -86,6 +89,9 @@ class ContactsPanel:
             self.save_btn = gui.add_button("Save mission YAML", icon="device-floppy")
             self.launch_btn = gui.add_button("Save and launch", icon="rocket", color="green")
             self.mission_text = gui.add_markdown("")
+        from aersom_twin.dashboard.ghost import Ghost
+
+        self.ghost = Ghost(dash.server)
         self.points_handle = None
         self.arrows_handle = None
         self.selected_handle = None
@@ -132,6 +138,7 @@ class ContactsPanel:
             f"Added point {len(self.targets)} at ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m in **{dt_ms:.1f} ms** "
             f"(server: raycast + draw; median of {len(self.latencies_ms)}: {np.median(self.latencies_ms):.1f} ms)."
         )
+        self.update_ghost()
 
     def on_new_surface(self) -> None:
         """Perception replaced (or removed) the surface: the old points no longer lie on it."""
@@ -139,6 +146,8 @@ class ContactsPanel:
             had = len(self.targets)
             self.targets.clear()
         self._redraw()
+        self.ghost.hide()
+        self.ghost_text.content = ""
         perception = self.dash.panels.get("Perception")
         fitted = perception is not None and perception.state.picker is not None
         self.help.content = ("Click the green surface in the scene to add a contact point." if fitted
@@ -175,6 +184,33 @@ class ContactsPanel:
                     head_length=0.02)
             self._draw_selected(targets)
 
+    def update_ghost(self) -> None:
+        """Plan and draw the whole-body configuration for the selected point (hidden while a
+        mission runs: the ghost is the plan before launch)."""
+        from aersom_twin.dashboard.ghost import plan, tool_length_m
+
+        missions = self.dash.panels.get("Mission")
+        k = self._selected_index()
+        with self._lock:
+            target = self.targets[k] if k is not None and 0 <= k < len(self.targets) else None
+        if target is None or not self.show_ghost.value or (missions is not None and missions.busy):
+            self.ghost.hide()
+            self.ghost_text.content = ""
+            return
+        ee = str(self.m_ee.value)
+        t0 = time.perf_counter()
+        sol, p_IE_d = plan(target, ee)
+        dt = 1000.0 * (time.perf_counter() - t0)
+        self.ghost.set_vehicle_meshes(self.dash.scene.parts.get("vehicle", []))
+        self.ghost.show(sol, p_IE_d, tool_length_m(ee))
+        rpy = np.degrees(sol.rpy_d_rad)
+        why = "" if sol.reachable else " — **not reachable**: " + "; ".join(sol.reasons)
+        self.ghost_text.content = (
+            f"Plan for #{k + 1}: vehicle at ({sol.p_IB_d[0]:.2f}, {sol.p_IB_d[1]:.2f}, {sol.p_IB_d[2]:.2f}) m, "
+            f"roll/pitch {rpy[0]:.1f}/{rpy[1]:.1f} deg, rotary {np.degrees(sol.eta_d_rad):.1f} deg, tip error "
+            f"{1000 * sol.position_error_m:.1f} mm ({dt:.0f} ms){why}"
+        )
+
     def _selected_index(self) -> int | None:
         m = re.match(r"#(\d+) ", str(self.select.value))
         return int(m.group(1)) - 1 if m else None
@@ -193,10 +229,18 @@ class ContactsPanel:
         guarded = dash.guarded
 
         @self.select.on_update
+        @guarded("Contact point")
         def _(event) -> None:
             with self._lock:
                 targets = list(self.targets)
             self._draw_selected(targets)
+            if event.client is not None:
+                self.update_ghost()
+
+        @self.show_ghost.on_update
+        @guarded("Ghost")
+        def _(event) -> None:
+            self.update_ghost()
 
         @self.delete_btn.on_click
         @guarded("Delete contact point")
@@ -207,6 +251,7 @@ class ContactsPanel:
                     return
                 del self.targets[k]
             self._redraw()
+            self.update_ghost()
 
         @self.clear_btn.on_click
         @guarded("Clear contact points")
@@ -214,6 +259,7 @@ class ContactsPanel:
             with self._lock:
                 self.targets.clear()
             self._redraw()
+            self.update_ghost()
 
         @self.random_btn.on_click
         @guarded("Random contact points")
@@ -229,6 +275,7 @@ class ContactsPanel:
             with self._lock:
                 self.targets.extend(new)
             self._redraw(select_last=True)
+            self.update_ghost()
 
         @self.save_btn.on_click
         @guarded("Contact mission")

@@ -216,6 +216,9 @@ class MissionPanel:
                 self.dash.live.replace_twin(runner.twin)
                 self.dash.live.set_driver(MissionDriver(runner, self._finished))
             self.result_text.content = ""
+            contacts = self.dash.panels.get("Contacts")
+            if contacts is not None:
+                contacts.ghost.hide()  # the ghost is the plan before launch
             self.dash.notify_all("Mission", f"`{lm.mission.mission}` launched; recording to {recorder.path.name}.",
                                  level="info")
         finally:
