@@ -149,9 +149,10 @@ def test_one_mission_at_a_time_recorded_and_replayable(dash):
     assert missions.busy
     with pytest.raises(UserError, match="still running"):
         missions.launch_selected()
-    assert dash.live.snapshot.driver.startswith("mission") or missions.runner.finished
-    _wait(lambda: missions.runner.finished, 30.0, "the mission to end")
-    res = missions.runner.result
+    assert dash.live.driver.name.startswith("mission") or missions.runner.finished
+    # last_result is set by the sim thread once the runner has finished (and its recording closed)
+    _wait(lambda: missions.last_result is not None, 30.0, "the mission to end")
+    res = missions.last_result
     assert res.status == "completed", res.reason
     rec_path = Path(res.recording)
     assert rec_path.exists() and rec_path.parent == Path(dash.cfg.recordings_dir)

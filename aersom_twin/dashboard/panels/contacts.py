@@ -140,14 +140,16 @@ class ContactsPanel:
         )
         self.update_ghost()
 
-    def on_new_surface(self) -> None:
+    def on_new_surface(self, *, clear: bool = True) -> None:
         """Perception replaced (or removed) the surface: the old points no longer lie on it."""
-        with self._lock:
-            had = len(self.targets)
-            self.targets.clear()
-        self._redraw()
-        self.ghost.hide()
-        self.ghost_text.content = ""
+        had = 0
+        if clear:
+            with self._lock:
+                had = len(self.targets)
+                self.targets.clear()
+            self._redraw()
+            self.ghost.hide()
+            self.ghost_text.content = ""
         perception = self.dash.panels.get("Perception")
         fitted = perception is not None and perception.state.picker is not None
         self.help.content = ("Click the green surface in the scene to add a contact point." if fitted

@@ -293,10 +293,15 @@ class PerceptionPanel:
                 self.dash.notify(client, "NURBS fit", str(exc), level="error")
                 return
             picker = P.get("SurfacePicker")(fit.surface, st.p_IC, st.R_IC)
+            contacts = self.dash.panels.get("Contacts")
+            if contacts is not None:
+                contacts.on_new_surface()  # old points are off the new surface: drop them before it is pickable
             with self._lock:
                 if self.state is not st:
                     return  # a newer cloud replaced this one while fitting
                 st.fit, st.picker = fit, picker
+            if contacts is not None:
+                contacts.on_new_surface(clear=False)  # now fitted: updates its help text
             self.fit_count += 1
             self._draw_surface()
             r = fit.report
@@ -313,9 +318,6 @@ class PerceptionPanel:
                 self._draw_cloud()
             self.dash.notify(client, "NURBS fit", f"RMS residual {r.rms_residual_mm:.2f} mm; click the surface in the "
                              "Contacts tab to add contact points.", level="success")
-            contacts = self.dash.panels.get("Contacts")
-            if contacts is not None:
-                contacts.on_new_surface()
         except Exception as exc:
             log.exception("fit failed")
             self.fit_text.content = f"Fit failed: {type(exc).__name__}: {exc}"
