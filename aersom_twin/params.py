@@ -246,18 +246,18 @@ class SimArmParams:
     # fig_softPerformance (droop differences 16/20 mm at 150/350 g) by running the twin's bench
     # tests: `python -m aersom_twin.sim.calibrate` (sim/calibrate.py): bend stiffnesses by secant
     # iteration on the nine forces, hardening angles from the grid q_u in {0.2, 0.15, 0.12} x
-    # q_j in {-0.08, -0.07} (best: 13.1 / 24.0 mm, the 150 g difference stays ~13 mm for every
-    # point). Damping and axial stiffness are assumed (silicone bellows are heavily damped; the
+    # q_j in {-0.08, -0.07} (150 g / 350 g differences: q_u 0.2 -> 13.4 / 25.6 mm, 0.15 -> 13.1 /
+    # 23.9 mm, 0.12 -> 12.7 / 22.3 mm; q_j moves them < 0.1 mm; chosen 0.15 / -0.08). Damping and axial stiffness are assumed (silicone bellows are heavily damped; the
     # axial stiffness keeps the unpressurised chambers near 165 mm when one contracts, as the
     # kinematic model assumes).
     none: LayerStiffness = LayerStiffness(
-        bend_straight_Nm_rad=2.158, bend_in_plane_90_Nm_rad=3.167, bend_out_plane_90_Nm_rad=2.268, hardening_rad=math.inf,
+        bend_straight_Nm_rad=2.158, bend_in_plane_90_Nm_rad=3.164, bend_out_plane_90_Nm_rad=2.269, hardening_rad=math.inf,
         axial_N_m=300000.0, bend_damping_Nms_rad=0.05, axial_damping_Ns_m=5.0)
     unjammed: LayerStiffness = LayerStiffness(
-        bend_straight_Nm_rad=7.063, bend_in_plane_90_Nm_rad=9.901, bend_out_plane_90_Nm_rad=16.48, hardening_rad=0.15,
+        bend_straight_Nm_rad=7.062, bend_in_plane_90_Nm_rad=9.895, bend_out_plane_90_Nm_rad=16.48, hardening_rad=0.15,
         axial_N_m=300000.0, bend_damping_Nms_rad=0.1, axial_damping_Ns_m=8.0)
     jammed: LayerStiffness = LayerStiffness(
-        bend_straight_Nm_rad=27.80, bend_in_plane_90_Nm_rad=28.91, bend_out_plane_90_Nm_rad=37.48, hardening_rad=-0.08,
+        bend_straight_Nm_rad=27.23, bend_in_plane_90_Nm_rad=26.94, bend_out_plane_90_Nm_rad=36.47, hardening_rad=-0.08,
         axial_N_m=450000.0, bend_damping_Nms_rad=0.3, axial_damping_Ns_m=20.0)
     # assumed: numerical armature so the stiff jammed hinges of 14 g segments stay stable at 1 kHz
     # (omega = sqrt(k / I) well under 2/dt); armature does not change static results.

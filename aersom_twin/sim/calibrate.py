@@ -57,7 +57,11 @@ def fit_forces(params: SimArmParams, iters: int = 4) -> SimArmParams:
     return params
 
 
-def calibrate(grid_u: tuple[float, ...] = (0.2, 0.15, 0.12), grid_j: tuple[float, ...] = (-0.08, -0.07)) -> SimArmParams:
+def calibrate(
+    grid_u: tuple[float, ...] = (0.2, 0.15, 0.12),
+    grid_j: tuple[float, ...] = (-0.08, -0.07),
+    forces_n: tuple[float, ...] = (78.0, 82.0, 86.0),
+) -> SimArmParams:
     """For each (unjammed, jammed) hardening angle: fit the nine push forces, then score the two
     load droop differences; keep the best, then pick the chamber pull."""
     best = None
@@ -70,7 +74,8 @@ def calibrate(grid_u: tuple[float, ...] = (0.2, 0.15, 0.12), grid_j: tuple[float
             print(f"  q_u={qu} q_j={qj}: droop differences {dd} worst error {100 * err:.0f} %", file=sys.stderr)
             if best is None or err < best[0]:
                 best = (err, p)
-    return calibrate_chamber_force(best[1])
+    print("  best: " + json.dumps({k: asdict(getattr(best[1], k)) for k in LAYERS}, default=str), file=sys.stderr)
+    return calibrate_chamber_force(best[1], forces_n)
 
 
 def calibrate_chamber_force(params: SimArmParams, candidates_n: tuple[float, ...] = (78.0, 82.0, 86.0)) -> SimArmParams:
@@ -93,8 +98,11 @@ def calibrate_chamber_force(params: SimArmParams, candidates_n: tuple[float, ...
 
 def main() -> int:
     ap = argparse.ArgumentParser()
-    ap.parse_args()
-    p = calibrate()
+    ap.add_argument("--grid-u", type=float, nargs="+", default=[0.2, 0.15, 0.12], help="unjammed hardening angles (rad)")
+    ap.add_argument("--grid-j", type=float, nargs="+", default=[-0.08, -0.07], help="jammed softening angles (rad, < 0)")
+    ap.add_argument("--forces", type=float, nargs="+", default=[78.0, 82.0, 86.0], help="chamber pull candidates (N)")
+    args = ap.parse_args()
+    p = calibrate(tuple(args.grid_u), tuple(args.grid_j), tuple(args.forces))
     out = {k: asdict(getattr(p, k)) for k in LAYERS}
     out["chamber_force_max_n"] = p.chamber_force_max_n
     sys.stdout.write(json.dumps(out, default=str) + "\n")
