@@ -85,6 +85,7 @@ def test_recording_content_rates_and_schemas(short_run):
     kinds = [e["kind"] for e in rec.rows("/events")]
     assert kinds.count("phase_start") == 3 and kinds.count("disturbance") == 2 and kinds[-1] == "status"
     assert rec.mission_yaml == SHORT and "aersom.params" in rec.metadata
+    assert b"<mujoco" in rec.attachments["model.xml"] and b"rotary_hinge" in rec.attachments["model.xml"]
     assert json.loads(rec.metadata["aersom.params"]["json"])["MANIPULATOR"]["angle_limit_deg"] == 120.0
     st = rec.state_at(1.0)
     assert st.t_s == pytest.approx(1.0) and st.vehicle.p_IB.shape == (3,)

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Callable, Protocol
 
 import numpy as np
@@ -215,8 +215,16 @@ class MissionRunner:
         return (self._phase_i + frac) / n
 
     def model_xml(self) -> str:
+        """MJCF of the twin's model (for the recording's attachment); "" when it cannot be written."""
         fn = getattr(self.twin, "model_xml", None)
-        return fn() if callable(fn) else ""
+        if callable(fn):
+            return fn()
+        try:
+            from aersom_twin.sim import build_spec
+
+            return build_spec(self.twin.config.model).to_xml()
+        except Exception:  # noqa: BLE001 - an optional attachment must not stop a run
+            return ""
 
     def body_meshes(self) -> list[tuple[str, str, np.ndarray, np.ndarray, tuple]]:
         """(body, geom, vertices (N, 3) in the body frame, faces (M, 3), rgba) of every drawn geom
