@@ -166,3 +166,29 @@ def test_stiffening_logic_eq_stiffeninglayer_1():
 def test_arm_controller_us_is_measured():
     us = arm_controller_us(50)
     assert 0.0 < us < 50_000.0
+
+
+def test_ablation_metrics_and_verdict():
+    from aersom_twin.experiments import arm_ablation as A
+
+    err = np.full((3, 160), 0.5)
+    err[:, :40] = 10.0  # out of the 2 mm band for the first 2 s of every segment
+    err[2, 100] = 3.0  # one late excursion on the third target
+    err[1, 120] = 1.5  # inside the 2 mm band, outside the 1 mm one
+    m = A.metrics(err)
+    assert m["settling_time_per_target_s"] == [2.0, 2.0, 5.05]
+    assert m["settling_time_1mm_s"] == pytest.approx((2.0 + 6.05 + 5.05) / 3, abs=1e-3)
+    assert m["final_error_mm"] == pytest.approx(0.5)
+    assert m["rms_error_mm"] == pytest.approx(float(np.sqrt(np.mean(err**2))), abs=1e-3)
+    ok = {"rl_adaptive": {"rms_error_mm": 1.0, "settling_time_s": 1.0}, "pid_eupi": {"rms_error_mm": 2.0, "settling_time_s": 2.0},
+          "pid": {"rms_error_mm": 3.0, "settling_time_s": 3.0}}
+    assert A.passed({"controllers": ok})
+    bad = {**ok, "pid": {"rms_error_mm": 1.5, "settling_time_s": 3.0}}
+    assert not A.passed({"controllers": bad})
+
+
+def test_isotonic_stair_programme():
+    from aersom_twin.experiments.hysteresis import stair_programme
+
+    lv = stair_programme((8.0, 4.0), stair_kpa=4.0)
+    assert lv == [-4.0, -8.0, -4.0, 0.0, -4.0, 0.0]

@@ -1,9 +1,9 @@
 """Static end tracking of the soft arm, ablation of fig_Exp2_1 (End Tracking Test of Soft Robotic Arm).
 
 The vehicle is on the test stand with the rotary mechanism fixed at -90 deg (arm pointing up) and
-the stiffening layer unjammed (the arm must move). Three tip targets in S0 (inside the
-workspace: the tips of admissible chamber-length triples) are tracked in sequence, ``SEGMENT_S``
-each, by three controllers with the same k_i, k_d, anti-windup and derivative filter:
+the stiffening layer unjammed (the arm must move). Three tip targets in S0 (taught in: the
+settled tips under three open-loop pressure triples, so they are reachable) are tracked in
+sequence, ``SEGMENT_S`` each, by three controllers with the same k_i, k_d, anti-windup and derivative filter:
 
 * ``rl_adaptive``: EUPI feedforward + PID with k_p of Eq.ArmControl.4 chosen by Sarsa;
 * ``pid_eupi``:    EUPI feedforward + PID with the fixed ``K_P_FIXED``;
@@ -26,17 +26,23 @@ import numpy as np
 
 from aersom_twin.arm import T_BM, T_MS0, forward_kinematics
 from aersom_twin.control.arm import ArmController, ArmControllerConfig, SarsaAgent, SarsaConfig
+from aersom_twin.control.hysteresis import EUPIModel
 from aersom_twin.experiments import render_rows
 from aersom_twin.experiments.hysteresis import identify_twin_chambers, make_bench_twin
 from aersom_twin.params import ARM_CONTROL
 
-# tips of these chamber-length triples (mm) are the three targets
-TARGET_LENGTHS_MM = ((150.0, 160.0, 156.0), (160.0, 150.0, 152.0), (152.0, 156.0, 148.0))
+# the three targets are taught in: the settled true tip under these chamber pressures (kPa),
+# so they lie inside what this twin's arm reaches, with margin to the pump's -60 kPa
+TARGET_PRESSURES_KPA = ((-50.0, -10.0, -30.0), (-10.0, -45.0, -50.0), (-40.0, -40.0, -10.0))
+TEACH_S = 3.0
 SEGMENT_S = 8.0
-SETTLE_BAND_MM = 1.0
+# the settling band: ~3x the twin's closed-loop floor (true tip error ~0.6 mm at rest, from the
+# 0.3 mm tip-sensor noise fed back); the 1 mm figure is reported too
+SETTLE_BAND_MM = 2.0
+FINE_BAND_MM = 1.0
 FINAL_WINDOW_S = 1.0
-TRAIN_TARGETS = 16
-TRAIN_SEGMENT_S = 4.0
+TRAIN_TARGETS = 10
+TRAIN_SEGMENT_S = 3.0
 TRAIN_EPSILON = 0.1
 # assumed: the fixed k_p (kPa/mm) of both baselines: the best of a scan {0.1, 0.3, 0.6, 0.9} for
 # PID + EUPI on this bench (>= 0.9 the loop oscillates); plain PID gets the same value.
@@ -53,8 +59,17 @@ def tip_in_S0(state) -> np.ndarray:
     return T[:3, :3].T @ (np.asarray(state.p_IS1) - T[:3, 3])
 
 
-def targets_S0() -> list[np.ndarray]:
-    return [forward_kinematics(np.array(l) / 1000.0)[1] for l in TARGET_LENGTHS_MM]
+def teach_target(seed: int, pressures_kpa: tuple[float, float, float], eta_rad: float = -math.pi / 2) -> np.ndarray:
+    """Teach-in: the settled true tip (3,) in S0 under the given open-loop chamber pressures."""
+    twin = make_bench_twin(seed, eta_rad)
+    twin.set_command(chamber_pressure_cmd_kpa=np.array(pressures_kpa, float))
+    twin.step(TEACH_S - 0.5)
+    tips = [tip_in_S0(twin.step(0.05)) for _ in range(10)]
+    return np.mean(tips, axis=0)
+
+
+def targets_S0(seed: int) -> list[np.ndarray]:
+    return [teach_target(seed, p) for p in TARGET_PRESSURES_KPA]
 
 
 def controller_config(mode: str, *, learning: bool = True, epsilon: float | None = None) -> ArmControllerConfig:
@@ -69,7 +84,10 @@ def train_agent(models, seed: int, agent: SarsaAgent | None = None) -> SarsaAgen
     ctl = ArmController(controller_config("rl_adaptive", epsilon=TRAIN_EPSILON), hysteresis=models, agent=agent, rng=rng)
     twin.set_loops(arm=ctl)
     for _ in range(TRAIN_TARGETS):
-        lengths = rng.uniform(147.0, 163.0, 3) / 1000.0
+        # a random reachable target: the kinematic tip of the lengths the identified models
+        # give for random pressures inside the pump's range
+        p = rng.uniform(-55.0, -5.0, 3)
+        lengths = np.array([EUPIModel(m).peek(float(pi)) for m, pi in zip(models, p)])
         twin.set_arm_target(forward_kinematics(lengths)[1])
         twin.step(TRAIN_SEGMENT_S)
     return ctl.agent
@@ -92,25 +110,33 @@ def track(ctl: ArmController, seed: int, targets: list[np.ndarray], segment_s: f
     return err
 
 
-def metrics(err_mm: np.ndarray, dt: float = 1.0 / ARM_CONTROL.rate_hz) -> dict:
-    settle = []
+def settling_times_s(err_mm: np.ndarray, band_mm: float, dt: float = 1.0 / ARM_CONTROL.rate_hz) -> list[float]:
+    """Per target: time after the switch until the error stays within ``band_mm`` (segment length if never)."""
+    out = []
     for e in err_mm:
-        out = np.nonzero(e > SETTLE_BAND_MM)[0]
-        settle.append(0.0 if out.size == 0 else (out[-1] + 1) * dt)
+        outside = np.nonzero(e > band_mm)[0]
+        out.append(0.0 if outside.size == 0 else float(outside[-1] + 1) * dt)
+    return out
+
+
+def metrics(err_mm: np.ndarray, dt: float = 1.0 / ARM_CONTROL.rate_hz) -> dict:
+    settle = settling_times_s(err_mm, SETTLE_BAND_MM, dt)
+    settle_fine = settling_times_s(err_mm, FINE_BAND_MM, dt)
     n_final = int(round(FINAL_WINDOW_S / dt))
     return {
         "rms_error_mm": round(float(np.sqrt(np.mean(err_mm**2))), 3),
         "settling_time_s": round(float(np.mean(settle)), 3),
         "final_error_mm": round(float(np.mean(err_mm[:, -n_final:])), 3),
-        "settling_time_per_target_s": [round(s, 3) for s in settle],
-        "settled_all": bool(all(s < err_mm.shape[1] * dt for s in settle)),
+        "settling_time_per_target_s": [round(v, 3) for v in settle],
+        "settling_time_1mm_s": round(float(np.mean(settle_fine)), 3),
+        "settled_all": bool(all(v < err_mm.shape[1] * dt for v in settle)),
     }
 
 
 def run(seed: int = 0) -> dict:
     models, _ = identify_twin_chambers(seed)
     agent = train_agent(models, seed)
-    targets = targets_S0()
+    targets = targets_S0(seed)
     out = {}
     for mode in CONTROLLERS:
         ctl = ArmController(controller_config(mode), hysteresis=None if mode == "pid" else models,

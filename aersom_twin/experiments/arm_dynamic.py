@@ -3,7 +3,7 @@
 The vehicle is on the test stand; the rotary mechanism starts at -90 deg (arm up) and is commanded
 -90 -> -60 -> -30 -> 0 deg (its servo profile, Remark 1), ``HOLD_S`` at each angle, while the
 learning-assisted controller (EUPI feedforward identified on this twin + Sarsa-trained gains, as
-in ``arm_ablation``) holds the tip target ``TARGET_LENGTHS_MM`` in S0. Gravity turns from axial to
+in ``arm_ablation``) holds the tip target in S0 taught in at -90 deg under ``TARGET_PRESSURES_KPA``. Gravity turns from axial to
 lateral on the arm as it goes. The arm converges for ``CONVERGE_S`` first (not counted); each
 stage is from the command of its angle (for -90: the hold before the first move) to the next
 command, and reports the largest deviation of the true tip from the target in S0 (mm).
@@ -18,15 +18,14 @@ import math
 
 import numpy as np
 
-from aersom_twin.arm import forward_kinematics
 from aersom_twin.control.arm import ArmController
 from aersom_twin.experiments import render_rows
-from aersom_twin.experiments.arm_ablation import controller_config, tip_in_S0, train_agent
+from aersom_twin.experiments.arm_ablation import controller_config, teach_target, tip_in_S0, train_agent
 from aersom_twin.experiments.hysteresis import identify_twin_chambers, make_bench_twin
 from aersom_twin.params import ARM_CONTROL
 
 STAGES_DEG = (-90.0, -60.0, -30.0, 0.0)
-TARGET_LENGTHS_MM = (155.0, 155.0, 155.0)
+TARGET_PRESSURES_KPA = (-30.0, -30.0, -30.0)  # straight arm at mid-range contraction
 CONVERGE_S = 6.0
 HOLD_S = 5.0
 PAPER_MAX_DEVIATION_MM = 4.8
@@ -57,7 +56,7 @@ def stage_deviation(twin, ctl, target: np.ndarray, jam_after_converge: bool) -> 
 def run(seed: int = 0) -> dict:
     models, _ = identify_twin_chambers(seed)
     agent = train_agent(models, seed)
-    target = forward_kinematics(np.array(TARGET_LENGTHS_MM) / 1000.0)[1]
+    target = teach_target(seed, TARGET_PRESSURES_KPA)
     res = {}
     for name, jam in (("unjammed", False), ("jammed_after_converge", True)):
         twin = make_bench_twin(seed)

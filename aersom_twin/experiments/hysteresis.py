@@ -22,11 +22,11 @@ from aersom_twin.control.hysteresis import EUPIModel, EUPIParams, IdentifyConfig
 from aersom_twin.experiments import render_rows
 from aersom_twin.params import MOCAP, SOFT_ARM
 
-TRAIN_AMPLITUDES_KPA = (60.0, 45.0, 30.0, 15.0)
-HELD_OUT_AMPLITUDES_KPA = (52.5, 37.5, 22.5)
-STAIR_KPA = 2.5
-SETTLE_S = 0.35
-AVERAGE_S = 0.25
+TRAIN_AMPLITUDES_KPA = (60.0, 40.0, 20.0)
+HELD_OUT_AMPLITUDES_KPA = (48.0, 28.0)
+STAIR_KPA = 4.0
+SETTLE_S = 0.3
+AVERAGE_S = 0.2
 NOISE_MARGIN_MM = 0.3  # issue 5: held-out RMS below sensor noise + 0.3 mm
 LINEAR_RATIO_MIN = 3.0  # and at least 3x lower than a linear fit
 

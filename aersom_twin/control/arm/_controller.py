@@ -45,10 +45,10 @@ MODES = ("rl_adaptive", "pid_eupi", "pid")
 
 # [k_p0 (kPa/mm), lambda_1 (kPa/mm), lambda_2 (-), lambda_3 (mm)]
 DEFAULT_ACTIONS: tuple[tuple[float, float, float, float], ...] = (
-    (0.1, 20.0, 0.1, 20.0),  # A1: saturates the valves above ~8 mm, 0.1 kPa/mm below 2 mm
-    (0.1, 8.0, 0.1, 12.0),  # A2: 3 kPa/mm at 10 mm, 0.5 at 4 mm
-    (0.1, 1.5, 0.1, 4.0),  # A3: 0.6 kPa/mm at 4 mm, 0.2 at 1 mm
-    (0.05, 0.5, 0.1, 2.0),  # A4: gentlest, 0.1 kPa/mm at 1 mm
+    (0.1, 10.0, 0.1, 10.0),  # A1 aggressive: 0.17 kPa/mm at 2 mm, 1.5 at 5 mm, 4.1 at 10 mm
+    (0.1, 2.0, 0.1, 6.0),  # A2: 0.17 at 2 mm, 0.7 at 5 mm, 1.2 at 10 mm
+    (0.1, 0.5, 0.1, 3.0),  # A3 mild: 0.22 at 2 mm, 0.4 at 5 mm
+    (0.05, 0.2, 0.1, 1.0),  # A4 gentlest, for the +-0.5 mm band: 0.05 near zero
 )
 
 
