@@ -23,6 +23,14 @@ from aersom_twin.params import SIM_ARM, LayerStiffness, SimArmParams
 LAYER_CONFIGS = ("none", "unjammed", "jammed")
 
 
+def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
+    """An arithmetic index progression as a slice (numpy views), else the index array."""
+    idx = np.asarray(idx, int)
+    if len(idx) > 1 and np.all(np.diff(idx) == idx[1] - idx[0]) and idx[1] > idx[0]:
+        return slice(int(idx[0]), int(idx[-1]) + 1, int(idx[1] - idx[0]))
+    return idx
+
+
 class StiffeningLayer:
     """Owns the passive parameters of the arm chain's joints in a compiled model."""
 
@@ -42,6 +50,11 @@ class StiffeningLayer:
         self.dadr_x = model.jnt_dofadr[self.jnt_x]
         self.dadr_y = model.jnt_dofadr[self.jnt_y]
         self.dadr_a = model.jnt_dofadr[self.jnt_a]
+        # the chain's joints come in (bend_x, bend_y, axial) order: address them by strided
+        # slices (views), which is what makes the per-step stiffness refresh cheap
+        self.jnt_x, self.jnt_y, self.jnt_a = (_as_slice(v) for v in (self.jnt_x, self.jnt_y, self.jnt_a))
+        self.qadr_x, self.qadr_y, self.qadr_a = (_as_slice(v) for v in (self.qadr_x, self.qadr_y, self.qadr_a))
+        self.dadr_x, self.dadr_y, self.dadr_a = (_as_slice(v) for v in (self.dadr_x, self.dadr_y, self.dadr_a))
         self.rest_x = np.zeros(self.n_seg)
         self.rest_y = np.zeros(self.n_seg)
         self.rest_a = np.zeros(self.n_seg)

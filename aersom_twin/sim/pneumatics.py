@@ -8,6 +8,8 @@ Pure numpy (no mujoco); the Twin steps it at the physics rate. Pressures are gau
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from aersom_twin.params import PNEUMATICS, SOFT_ARM, PneumaticsParams, SoftArmParams
@@ -26,7 +28,7 @@ class PlayOperators:
     def update(self, x: np.ndarray) -> np.ndarray:
         """Input (channels,) -> outputs (channels, n)."""
         x = np.asarray(x, float)[:, None]
-        self.state = np.clip(self.state, x - self.r, x + self.r)
+        self.state = np.minimum(np.maximum(self.state, x - self.r), x + self.r)
         return self.state
 
 
@@ -67,6 +69,7 @@ class PneumaticsPlant:
         self.reset()
 
     def reset(self) -> None:
+        self._decay_dt = -1.0
         self.p_chamber_kpa = np.zeros(3)
         self.p_layer_kpa = 0.0
         self.valve_on = np.zeros(3, bool)
@@ -99,14 +102,19 @@ class PneumaticsPlant:
         self._pwm_phase_s += dt_s
         if self._pwm_phase_s >= period - 1e-12:
             self._pwm_phase_s = 0.0
+        if self._decay_dt != dt_s:  # exact first-order decay factors for this step size
+            self._decay_dt = dt_s
+            self._a_on = math.exp(-dt_s / pp.evacuate_time_constant_s)
+            self._a_off = math.exp(-dt_s / pp.vent_time_constant_s)
+            self._a_lon = math.exp(-dt_s / pp.layer_evacuate_time_constant_s)
+            self._a_loff = math.exp(-dt_s / pp.layer_vent_time_constant_s)
         target = np.where(self.valve_on, pp.pump_vacuum_kpa, 0.0)
-        tau = np.where(self.valve_on, pp.evacuate_time_constant_s, pp.vent_time_constant_s)
-        self.p_chamber_kpa = target + (self.p_chamber_kpa - target) * np.exp(-dt_s / tau)
-        self.p_chamber_kpa = np.clip(self.p_chamber_kpa, self.arm.pressure_min_kpa, self.arm.pressure_max_kpa)
+        a = np.where(self.valve_on, self._a_on, self._a_off)
+        p = target + (self.p_chamber_kpa - target) * a
+        self.p_chamber_kpa = np.minimum(np.maximum(p, self.arm.pressure_min_kpa), self.arm.pressure_max_kpa)
         self.layer_valve_on = bool(jam)
         lt = pp.pump_vacuum_kpa if jam else 0.0
-        ltau = pp.layer_evacuate_time_constant_s if jam else pp.layer_vent_time_constant_s
-        self.p_layer_kpa = lt + (self.p_layer_kpa - lt) * float(np.exp(-dt_s / ltau))
+        self.p_layer_kpa = lt + (self.p_layer_kpa - lt) * (self._a_lon if jam else self._a_loff)
         self.effective_kpa = self.hysteresis.update(self.p_chamber_kpa)
         return self.effective_kpa
 

@@ -6,8 +6,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from aersom_twin.params import MANIPULATOR, ManipulatorParams
 
 
@@ -29,8 +27,8 @@ class ServoModel:
         e = target - self.q_ref
         # speed from which braking at amax stops exactly on the target
         v_stop = math.copysign(math.sqrt(2.0 * amax * abs(e)), e)
-        v_des = float(np.clip(v_stop, -vmax, vmax))
-        dv = float(np.clip(v_des - self.v_ref, -amax * dt, amax * dt))
+        v_des = min(max(v_stop, -vmax), vmax)
+        dv = min(max(v_des - self.v_ref, -amax * dt), amax * dt)
         self.v_ref += dv
         step = self.v_ref * dt
         if abs(step) >= abs(e) and abs(self.v_ref) <= amax * dt * 2:
@@ -42,9 +40,9 @@ class ServoModel:
         """Servo-side torque (N m, before the gear) for this step."""
         p = self.p
         lim = math.radians(p.angle_limit_deg)
-        self._profile(float(np.clip(target_rad, -lim, lim)), dt)
+        self._profile(min(max(float(target_rad), -lim), lim), dt)
         e = self.q_ref - q
-        self.integral = float(np.clip(self.integral + e * dt, -0.05, 0.05))
+        self.integral = min(max(self.integral + e * dt, -0.05), 0.05)
         tau_joint = p.servo_kp_Nm_rad * e + p.servo_kd_Nm_s_rad * (self.v_ref - qd) + p.servo_ki_Nm_rad_s * self.integral
         tau_servo = tau_joint / p.gear_ratio
         # DC-motor torque-speed line: available torque falls to zero at the no-load speed
@@ -55,7 +53,7 @@ class ServoModel:
             limit = stall * max(frac, 0.0)
         else:  # braking: full stall torque
             limit = stall
-        return float(np.clip(tau_servo, -limit, limit))
+        return min(max(tau_servo, -limit), limit)
 
 
 __all__ = ["ServoModel"]

@@ -37,7 +37,7 @@ from aersom_twin.sim.jamming import StiffeningLayer
 from aersom_twin.sim.model import ModelConfig, build_model
 from aersom_twin.sim.pneumatics import PneumaticsPlant, sense_pressure
 from aersom_twin.sim.servo import ServoModel
-from aersom_twin.vehicle import Allocation, motor_step
+from aersom_twin.vehicle import Allocation
 
 ENCODER_TICKS_PER_REV = 4096  # Dynamixel XH540 absolute encoder
 
@@ -107,6 +107,7 @@ class Twin:
         self.alloc = Allocation(config.model.vehicle)
         vp = config.model.vehicle
         self._cF = vp.thrust_coeff_N_s2
+        self._motor_a = math.exp(-self.dt / vp.motor_time_constant_s)
         self._vp = vp
         self._id_vehicle = m.body("vehicle").id
         self._jnt_free = m.joint("vehicle_free").id
@@ -178,6 +179,8 @@ class Twin:
             self.pneu.set_layer_pressure(cfg.pneumatics.pump_vacuum_kpa)
         self._disturbances: list[ExternalForce] = []
         self._tip_force_I = np.zeros(3)
+        self._tip_force_on = False
+        self._xfrc_dirty = True
         self._ext_wrench_B = np.zeros(6)
         self._next_flight = 0.0
         self._next_arm = 0.0
@@ -188,6 +191,7 @@ class Twin:
         self._pressure_meas = np.zeros(3)
         self._tip_meas = np.array([0.0, 0.0, cfg.model.soft_arm.length_m])
         self._warn0 = 0
+        self._nstep = 0
         self.set_on_stand(cfg.on_stand if on_stand is None else bool(on_stand))
         self._apply_controls()
         mujoco.mj_forward(m, d)
@@ -245,6 +249,7 @@ class Twin:
         if f.shape != (3,) or not np.all(np.isfinite(f)):
             raise ValueError("tip force must be 3 finite numbers")
         self._tip_force_I = f
+        self._tip_force_on = bool(np.any(f))
 
     def clear_disturbances(self) -> None:
         self._disturbances = []
@@ -302,9 +307,14 @@ class Twin:
 
     def _apply_disturbances(self) -> None:
         d = self.data
-        d.xfrc_applied[:] = 0.0
-        self._ext_wrench_B = np.zeros(6)
-        if np.any(self._tip_force_I):
+        if self._xfrc_dirty:
+            d.xfrc_applied[:] = 0.0
+            self._ext_wrench_B = np.zeros(6)
+            self._xfrc_dirty = False
+        if not self._disturbances and not self._tip_force_on:
+            return
+        self._xfrc_dirty = True
+        if self._tip_force_on:
             b = int(self.model.site_bodyid[self._site_tip])
             d.xfrc_applied[b, :3] += self._tip_force_I
             d.xfrc_applied[b, 3:] += np.cross(d.site_xpos[self._site_tip] - d.xipos[b], self._tip_force_I)
@@ -395,13 +405,17 @@ class Twin:
                 self.layer.set_jammed(False, d.qpos)
             self.layer.update(d.qpos)
             d.ctrl[self._act_chamber] = self.config.model.sim_arm.chamber_force_max_n * eff / abs(self.config.pneumatics.pump_vacuum_kpa)
-        self.omega = motor_step(self.omega, np.asarray(cmd.rotor_speed_cmd_rad_s, float), dt, self._vp)
+        # first-order motor lag with speed limits (vehicle.motor_step, factor cached)
+        w_cmd = np.minimum(np.maximum(cmd.rotor_speed_cmd_rad_s, self._vp.rotor_speed_min_rad_s), self._vp.rotor_speed_max_rad_s)
+        self.omega = w_cmd + (self.omega - w_cmd) * self._motor_a
         d.ctrl[self._act_servo] = self.servo.torque(cmd.eta_target_rad, float(d.qpos[self._qadr_rot]), float(d.qvel[self._dadr_rot]), dt)
         self._apply_controls()
         self._apply_disturbances()
         mujoco.mj_step(m, d)
         self._sample_mocap()
-        self._check()
+        self._nstep += 1
+        if self._nstep % 10 == 0:
+            self._check()
 
     def _check(self) -> None:
         d = self.data
@@ -421,6 +435,7 @@ class Twin:
             raise ValueError(f"duration_s must be >= 0, got {duration_s}")
         for _ in range(n):
             self._physics_step()
+        self._check()
         return self.state()
 
     # ------------------------------------------------------------------ outputs
