@@ -2,17 +2,17 @@
 
 The runner builds these rows once (plain Python floats, lists, bools); the recorder writes them as
 they are and replay decodes them back to equal objects (JSON keeps float64 exactly), so metrics
-computed from rows in the runner and from a recording agree bit for bit. Imports numpy, geometry
-and interfaces only.
+computed from rows in the runner and from a recording agree bit for bit. Imports numpy and
+interfaces only.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 
-from aersom_twin.geometry import quat_from_matrix
 from aersom_twin.interfaces import Command, FlightReference, Sensors, TwinState
 
 STATE_HZ = 200.0  # /state, /command, /estimate: the flight controller's rate
@@ -24,18 +24,41 @@ def _l(a: np.ndarray) -> list[float]:
     return np.asarray(a, dtype=float).tolist()
 
 
+def _q(R: np.ndarray) -> list[float]:
+    """wxyz (w >= 0) of a rotation matrix as a list: geometry.quat_from_matrix's Shepperd method on
+    plain floats (this runs five times per 5 ms tick; the numpy version costs ~8x more)."""
+    (a, b, c), (d, e, f), (g, h, i) = np.asarray(R, dtype=float).tolist()
+    tr = a + e + i
+    if tr > 0.0:
+        s = math.sqrt(tr + 1.0) * 2.0
+        q = [0.25 * s, (h - f) / s, (c - g) / s, (d - b) / s]
+    elif a > e and a > i:
+        s = math.sqrt(1.0 + a - e - i) * 2.0
+        q = [(h - f) / s, 0.25 * s, (b + d) / s, (c + g) / s]
+    elif e > i:
+        s = math.sqrt(1.0 + e - a - i) * 2.0
+        q = [(c - g) / s, (b + d) / s, 0.25 * s, (f + h) / s]
+    else:
+        s = math.sqrt(1.0 + i - a - e) * 2.0
+        q = [(d - b) / s, (c + g) / s, (f + h) / s, 0.25 * s]
+    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    if q[0] < 0.0:
+        n = -n
+    return [q[0] / n, q[1] / n, q[2] / n, q[3] / n]
+
+
 def state_row(s: TwinState) -> dict[str, Any]:
     """/state: ground truth of the twin (TwinState flattened; quaternions wxyz)."""
     v = s.vehicle
     return {
         "t_s": float(s.t_s),
-        "p_IB": _l(v.p_IB), "q_IB": _l(quat_from_matrix(v.R_IB)), "v_IB": _l(v.v_IB), "omega_B": _l(v.omega_B),
+        "p_IB": _l(v.p_IB), "q_IB": _q(v.R_IB), "v_IB": _l(v.v_IB), "omega_B": _l(v.omega_B),
         "rotor_speed_rad_s": _l(s.rotor_speed_rad_s),
         "eta_rad": float(s.eta_rad), "eta_rate_rad_s": float(s.eta_rate_rad_s),
         "chamber_length_m": _l(s.chamber_length_m), "chamber_pressure_kpa": _l(s.chamber_pressure_kpa),
         "arc": [float(x) for x in s.arc],
-        "p_IS1": _l(s.p_IS1), "q_IS1": _l(quat_from_matrix(s.R_IS1)),
-        "p_IE": _l(s.p_IE), "q_IE": _l(quat_from_matrix(s.R_IE)),
+        "p_IS1": _l(s.p_IS1), "q_IS1": _q(s.R_IS1),
+        "p_IE": _l(s.p_IE), "q_IE": _q(s.R_IE),
         "contact_force_I_n": _l(s.contact_force_I_n), "external_wrench_B": _l(s.external_wrench_B),
         "jammed": bool(s.jammed), "gripper_opening_m": float(s.gripper_opening_m),
         "spindle_angle_rad": float(s.spindle_angle_rad), "on_stand": bool(s.on_stand),
@@ -48,7 +71,7 @@ def command_row(t_s: float, phase_index: int, ref: FlightReference | None, cmd: 
     return {
         "t_s": float(t_s), "phase_index": int(phase_index),
         "p_IB_d": None if ref is None else _l(ref.p_IB_d),
-        "q_IB_d": None if ref is None else _l(quat_from_matrix(ref.R_IB_d)),
+        "q_IB_d": None if ref is None else _q(ref.R_IB_d),
         "v_IB_d": None if ref is None else _l(ref.v_IB_d),
         "rotor_speed_cmd_rad_s": _l(cmd.rotor_speed_cmd_rad_s), "eta_target_rad": float(cmd.eta_target_rad),
         "chamber_pressure_cmd_kpa": _l(cmd.chamber_pressure_cmd_kpa), "jam": bool(cmd.jam),
@@ -61,7 +84,7 @@ def estimate_row(t_s: float, sensors: Sensors, wrench_hat_B: np.ndarray | None) 
     """/estimate: what the onboard software sees (mocap pose) and the estimated external wrench."""
     m = sensors.mocap
     return {
-        "t_s": float(t_s), "p_IB": _l(m.p_IB), "q_IB": _l(quat_from_matrix(m.R_IB)), "v_IB": _l(m.v_IB),
+        "t_s": float(t_s), "p_IB": _l(m.p_IB), "q_IB": _q(m.R_IB), "v_IB": _l(m.v_IB),
         "wrench_hat_B": None if wrench_hat_B is None else _l(wrench_hat_B),
     }
 
