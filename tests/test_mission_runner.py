@@ -18,7 +18,7 @@ import pytest
 from aersom_twin.mission import load_mission_text
 from aersom_twin.mission.runner import MissionRunner
 from aersom_twin.recording import McapRecorder, Recording, foxglove as fg, list_recordings
-from aersom_twin.recording.replay import max_abs_difference, replay, run_mission
+from aersom_twin.recording.replay import max_abs_difference, normalized_messages, replay, run_mission
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -91,26 +91,12 @@ def test_recording_content_rates_and_schemas(short_run):
     assert st.t_s == pytest.approx(1.0) and st.vehicle.p_IB.shape == (3,)
 
 
-def normalized(rec: Recording):
-    """Messages with log times and Foxglove timestamps relative to the run's start."""
-    def strip(x):
-        if isinstance(x, dict):
-            if set(x) == {"sec", "nsec"}:
-                return x["sec"] * 10**9 + x["nsec"] - rec.start_ns if x["sec"] > 10**6 else x
-            return {k: strip(v) for k, v in x.items()}
-        if isinstance(x, list):
-            return [strip(v) for v in x]
-        return x
-
-    return [(m.topic, m.log_time_ns - rec.start_ns, strip(m.data)) for m in rec.messages]
-
-
 def test_same_seed_same_recording_other_seed_other_pulls(short_run, tmp_path):
     res, rec = short_run
     time.sleep(0.01)
     again = Recording.open(run_mission(loaded(), out_dir=tmp_path).recording)
     assert again.start_ns != rec.start_ns
-    assert normalized(again) == normalized(rec)
+    assert normalized_messages(again) == normalized_messages(rec)
     other = run_mission(loaded(), seed=6, record=False)
     assert max_abs_difference(other.metrics, res.metrics) > 0
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
-from aersom_twin.recording.replay import MISSIONS_DIR, run_mission
+from aersom_twin.recording.replay import MISSIONS_DIR, normalized_messages, run_mission
 
 ROBUST_FLIGHT = MISSIONS_DIR / "robust_flight.yaml"
 
@@ -22,8 +22,11 @@ def realtime_factors(mission: str | Path = ROBUST_FLIGHT, repeats: int = 1, seed
     from aersom_twin.mission import load_mission
 
     lm = load_mission(mission)
+    from aersom_twin.recording.reader import Recording
+
     best = {False: None, True: None}
     size = 0
+    signatures = []
     with tempfile.TemporaryDirectory(prefix="aersom-bench-") as tmp:
         for _ in range(max(1, repeats)):
             for rec in (False, True):
@@ -34,6 +37,8 @@ def realtime_factors(mission: str | Path = ROBUST_FLIGHT, repeats: int = 1, seed
                     best[rec] = res
                 if rec:
                     size = Path(res.recording).stat().st_size
+                    if len(signatures) < 2:
+                        signatures.append(normalized_messages(Recording.open(res.recording)))
     a, b = best[False], best[True]
     return {
         "recording_overhead_cpu_pct": 100.0 * (b.cpu_time_s / a.cpu_time_s - 1.0),
@@ -47,6 +52,8 @@ def realtime_factors(mission: str | Path = ROBUST_FLIGHT, repeats: int = 1, seed
         "sim_time_s": a.sim_time_s,
         "recording_bytes": size,
         "repeats": max(1, repeats),
+        # same mission, same seed, two recordings: identical content apart from the start offset
+        "recordings_identical": (signatures[0] == signatures[1]) if len(signatures) == 2 else None,
     }
 
 

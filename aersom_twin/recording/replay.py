@@ -34,6 +34,23 @@ def max_abs_difference(a: Any, b: Any) -> float:
     return 0.0 if a == b else math.inf
 
 
+def normalized_messages(rec: Recording) -> list[tuple[str, int, Any]]:
+    """(topic, log time - run start, content with Foxglove timestamps made relative to the run
+    start): equal for two runs with the same mission and seed."""
+    start = rec.start_ns
+
+    def strip(x):
+        if isinstance(x, dict):
+            if set(x) == {"sec", "nsec"} and x["sec"] > 10**6:  # an epoch timestamp, not a duration
+                return x["sec"] * 10**9 + x["nsec"] - start
+            return {k: strip(v) for k, v in x.items()}
+        if isinstance(x, list):
+            return [strip(v) for v in x]
+        return x
+
+    return [(m.topic, m.log_time_ns - start, strip(m.data)) for m in rec.messages]
+
+
 def mission_of(rec: Recording) -> LoadedMission:
     """The mission recorded in the file (its YAML attachment), without the scene-file check."""
     text = rec.mission_yaml
@@ -73,4 +90,4 @@ def run_mission(mission: str | Path | LoadedMission, *, seed: int | None = None,
     return MissionRunner(lm, seed=seed, sinks=sinks, realtime=realtime).run(progress=progress)
 
 
-__all__ = ["MISSIONS_DIR", "max_abs_difference", "mission_of", "replay", "run_mission"]
+__all__ = ["MISSIONS_DIR", "max_abs_difference", "mission_of", "normalized_messages", "replay", "run_mission"]
