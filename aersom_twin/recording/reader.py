@@ -41,6 +41,7 @@ class Recording:
     attachments: dict[str, bytes]
     _by_topic: dict[str, list[Message]] = field(default_factory=dict, repr=False)
     _times: dict[str, list[float]] = field(default_factory=dict, repr=False)
+    _tf_ns: list[int] = field(default_factory=list, repr=False)
 
     @classmethod
     def open(cls, path: str | Path) -> "Recording":
@@ -132,8 +133,9 @@ class Recording:
         if not msgs:
             return []
         t_ns = self.start_ns + int(round(t_s * 1e9))
-        times = [m.log_time_ns for m in msgs]
-        i = max(bisect.bisect_right(times, t_ns) - 1, 0)
+        if len(self._tf_ns) != len(msgs):
+            self._tf_ns = [m.log_time_ns for m in msgs]
+        i = max(bisect.bisect_right(self._tf_ns, t_ns) - 1, 0)
         out = []
         for tf in msgs[i].data["transforms"]:
             tr, q = tf["translation"], tf["rotation"]
