@@ -225,6 +225,9 @@ def fly(schedule: RobustFlightSchedule, controller_config: FlightControllerConfi
     }
 
 
+SMOOTH_S = 0.5  # moving-average window of the reported estimated force
+
+
 def _estimator_figures(run: dict, interval: tuple[float, float]) -> dict:
     """Peak applied pull force (ground truth) and peak estimated external force in ``interval``."""
     a, b = interval
@@ -235,9 +238,10 @@ def _estimator_figures(run: dict, interval: tuple[float, float]) -> dict:
     tc = c["t_s"]
     selc = (tc >= a) & (tc <= b)
     F_hat = c["wrench_e_hat_B"][:, :3]
-    # the raw estimate carries the mocap-rate velocity noise times K_e m (~0.5 N rms); a centred
-    # 1 s moving average (the estimator's own bandwidth is 1.2 rad/s) shows the force it tracks
-    k = max(1, int(round(1.0 / np.median(np.diff(tc))))) if tc.size > 1 else 1
+    # the raw estimate carries the mocap velocity noise times K_e m (~0.15 N rms after the twist
+    # filter); a centred 0.5 s moving average (the estimator's own bandwidth is 1.2 rad/s, so it
+    # barely changes the tracked force) shows the force it tracks
+    k = max(1, int(round(SMOOTH_S / np.median(np.diff(tc))))) if tc.size > 1 else 1
     F_s = np.column_stack([np.convolve(F_hat[:, i], np.ones(k) / k, mode="same") for i in range(3)])
     est = float(np.max(np.linalg.norm(F_s[selc], axis=1))) if selc.any() else 0.0
     raw = float(np.max(np.linalg.norm(F_hat[selc], axis=1))) if selc.any() else 0.0

@@ -69,6 +69,9 @@ class FlightControllerConfig:
     # assumed: 20 ms keeps the servo's 0.2 s acceleration ramp (params.MANIPULATOR) and removes
     # the encoder's step-to-step quantisation noise.
     eta_accel_filter_tau_s: float = 0.020
+    # assumed: first-order low pass on the mocap twist (finite differences of a noisy 120 Hz pose
+    # put their noise near Nyquist); 0 disables. Adds ~tau of lag, far below the 1.5 rad/s loops.
+    twist_filter_tau_s: float = 0.02
     torque_priority: float = 1000.0
     log_capacity: int = 0
 
@@ -81,7 +84,7 @@ class FlightControllerConfig:
                 raise ValueError(f"{name} must be 6 positive finite gains, got {g!r}")
         if self.wrench_source not in ("telemetry", "command"):
             raise ValueError(f"wrench_source must be 'telemetry' or 'command', got {self.wrench_source!r}")
-        if self.eta_accel_filter_tau_s < 0 or self.log_capacity < 0:
+        if self.eta_accel_filter_tau_s < 0 or self.log_capacity < 0 or self.twist_filter_tau_s < 0:
             raise ValueError("eta_accel_filter_tau_s and log_capacity must be >= 0")
 
 
@@ -120,6 +123,8 @@ class FlightController:
         self._W_alloc_prev = np.zeros(6)
         self._act_bias = np.zeros(6)
         self._zero3 = np.zeros(3)
+        self._v_f: np.ndarray | None = None
+        self._w_f: np.ndarray | None = None
         self.last: FlightDiagnostics | None = None
         if self.log is not None:
             self.log.clear()
@@ -154,6 +159,14 @@ class FlightController:
             a = dt / (c.eta_accel_filter_tau_s + dt)
             self._eta_accel += a * (raw - self._eta_accel)
         self._eta_rate_prev = eta_rate
+        if c.twist_filter_tau_s > 0:
+            if self._v_f is None:
+                self._v_f, self._w_f = v.copy(), w.copy()
+            else:
+                a_f = dt / (c.twist_filter_tau_s + dt)
+                self._v_f += a_f * (v - self._v_f)
+                self._w_f += a_f * (w - self._w_f)
+            v, w = self._v_f, self._w_f
 
         # errors of Eq.FlightControl.5, in B
         Rt = R.T
