@@ -157,6 +157,10 @@ class Twin:
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         p = np.asarray(cfg.p_IB0_m if p_IB_m is None else p_IB_m, float)
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            raise ValueError(f"p_IB_m must be 3 finite numbers (m, in I), got {p!r}")
+        if rotor_speed_rad_s is not None and np.shape(rotor_speed_rad_s) != (6,):
+            raise ValueError("rotor_speed_rad_s must have 6 entries")
         yaw = cfg.yaw0_rad if yaw_rad is None else float(yaw_rad)
         eta = cfg.eta0_rad if eta_rad is None else float(eta_rad)
         q = self._qadr_free
