@@ -217,7 +217,7 @@ class PegHole:
         g.friction = fr
         sp.add_site(name="bolt_tip", pos=[0, 0, BOLT_SOCKET_Z_M + self.bolt_length_m], size=[0.002, 0, 0])
         spec.add_equality(name=f"scene_{self.name}_thread", type=mujoco.mjtEq.mjEQ_CONNECT, name1="bolt_spindle",
-                          objtype=mujoco.mjtObj.mjOBJ_BODY, active=False, solref=[0.02, 1.0],
+                          objtype=mujoco.mjtObj.mjOBJ_BODY, active=False, solref=[0.005, 1.0],
                           data=[0, 0, BOLT_SOCKET_Z_M + self.bolt_length_m] + [0.0] * 9)
 
 
@@ -242,6 +242,7 @@ class NutThread:
         j = model.joint("bolt_spindle")
         self.qadr, self.dadr = int(j.qposadr[0]), int(j.dofadr[0])
         self.friction0 = float(model.dof_frictionloss[self.dadr])
+        self.solimp0 = model.dof_solimp[self.dadr].copy()
         self.nut_geom = model.geom(f"scene_{obj.name}_nut").id
         self.nut_coll = (int(model.geom_contype[self.nut_geom]), int(model.geom_conaffinity[self.nut_geom]))
         self.reset()
@@ -250,6 +251,7 @@ class NutThread:
         m, d = self.m, self.d
         d.eq_active[self.eq] = 0
         m.dof_frictionloss[self.dadr] = self.friction0
+        m.dof_solimp[self.dadr] = self.solimp0
         m.geom_contype[self.nut_geom], m.geom_conaffinity[self.nut_geom] = self.nut_coll
         self.engaged = False
         self.turns = 0.0
@@ -284,6 +286,8 @@ class NutThread:
                 m.geom_conaffinity[self.nut_geom] = 0
                 m.eq_data[self.eq, 0:3] = [0.0, 0.0, BOLT_SOCKET_Z_M + o.bolt_length_m]
                 d.eq_active[self.eq] = 1
+                # a hard friction constraint: a binding thread holds the spindle instead of letting it creep
+                m.dof_solimp[self.dadr] = [0.9999, 0.9999, 0.001, 0.5, 2.0]
             else:
                 return
         self.turns = max(0.0, (theta - self._theta0) / (2 * math.pi))

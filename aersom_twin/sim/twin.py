@@ -33,7 +33,7 @@ from aersom_twin.params import (
     MotionCaptureParams,
     PneumaticsParams,
 )
-from aersom_twin.sim.jamming import StiffeningLayer
+from aersom_twin.sim.jamming import StiffeningLayer, _as_slice
 from aersom_twin.sim.model import ModelConfig, build_model
 from aersom_twin.sim.pneumatics import PneumaticsPlant, sense_pressure
 from aersom_twin.sim.servo import ServoModel
@@ -108,6 +108,8 @@ class Twin:
         vp = config.model.vehicle
         self._cF = vp.thrust_coeff_N_s2
         self._motor_a = math.exp(-self.dt / vp.motor_time_constant_s)
+        self._force_per_kpa = config.model.sim_arm.chamber_force_max_n / abs(config.pneumatics.pump_vacuum_kpa)
+        self._grip_max = config.model.end_effector_params.gripper_opening_max_m
         self._vp = vp
         self._id_vehicle = m.body("vehicle").id
         self._jnt_free = m.joint("vehicle_free").id
@@ -116,10 +118,10 @@ class Twin:
         self._jnt_rot = m.joint("rotary_hinge").id
         self._qadr_rot = m.jnt_qposadr[self._jnt_rot]
         self._dadr_rot = m.jnt_dofadr[self._jnt_rot]
-        self._act_rotor = np.array([m.actuator(f"rotor{j + 1}_thrust").id for j in range(6)])
+        self._act_rotor = _as_slice([m.actuator(f"rotor{j + 1}_thrust").id for j in range(6)])
         self._act_servo = m.actuator("rotary_servo").id
-        self._act_chamber = np.array([m.actuator(f"chamber{i + 1}_force").id for i in range(3)]) if self.soft else None
-        self._ten_chamber = np.array([m.tendon(f"chamber{i + 1}").id for i in range(3)]) if self.soft else None
+        self._act_chamber = _as_slice([m.actuator(f"chamber{i + 1}_force").id for i in range(3)]) if self.soft else None
+        self._ten_chamber = _as_slice([m.tendon(f"chamber{i + 1}").id for i in range(3)]) if self.soft else None
         ee = config.model.end_effector
         self._act_grip = m.actuator("gripper_servo").id if ee == "gripper" else None
         self._act_spindle = m.actuator("bolt_spindle_drive").id if ee == "bolt" else None
@@ -305,7 +307,7 @@ class Twin:
         d = self.data
         d.ctrl[self._act_rotor] = self._cF * self.omega**2
         if self._act_grip is not None:
-            d.ctrl[self._act_grip] = float(np.clip(self.command.gripper_opening_m, 0.0, self.config.model.end_effector_params.gripper_opening_max_m)) / 2
+            d.ctrl[self._act_grip] = min(max(float(self.command.gripper_opening_m), 0.0), self._grip_max) / 2
         if self._act_spindle is not None:
             d.ctrl[self._act_spindle] = self.command.spindle_speed_rad_s
 
@@ -408,7 +410,7 @@ class Twin:
             elif self.layer.jammed and self.pneu.p_layer_kpa >= pp.jam_off_kpa:
                 self.layer.set_jammed(False, d.qpos)
             self.layer.update(d.qpos)
-            d.ctrl[self._act_chamber] = self.config.model.sim_arm.chamber_force_max_n * eff / abs(self.config.pneumatics.pump_vacuum_kpa)
+            d.ctrl[self._act_chamber] = eff * self._force_per_kpa
         # first-order motor lag with speed limits (vehicle.motor_step, factor cached)
         w_cmd = np.minimum(np.maximum(cmd.rotor_speed_cmd_rad_s, self._vp.rotor_speed_min_rad_s), self._vp.rotor_speed_max_rad_s)
         self.omega = w_cmd + (self.omega - w_cmd) * self._motor_a
