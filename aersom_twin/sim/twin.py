@@ -12,7 +12,7 @@ from dataclasses import dataclass, field, replace
 import mujoco
 import numpy as np
 
-from aersom_twin.arm import arc_from_tip, inverse_kinematics
+from aersom_twin.arm import arc_from_lengths, inverse_kinematics
 from aersom_twin.geometry import matrix_from_quat, rot_x, rot_y, rot_z
 from aersom_twin.interfaces import (
     ArmLoop,
@@ -482,12 +482,9 @@ class Twin:
 
     def state(self) -> TwinState:
         d = self.data
-        tip = self._p_S0S1()
-        try:
-            a = arc_from_tip(tip)
-            arc = (a.curvature_1_m, a.phi_rad, a.theta_rad, a.length_m)
-        except ValueError:
-            arc = (0.0, 0.0, 0.0, 0.0)
+        lengths = self.chamber_lengths_m()
+        a = arc_from_lengths(lengths, self.config.model.soft_arm)  # Eq.ForwardKin.2-4 on the tendon lengths
+        arc = (a.curvature_1_m, a.phi_rad, a.theta_rad, a.length_m)
         sp = self._jnt_spindle
         return TwinState(
             t_s=float(d.time),
@@ -495,7 +492,7 @@ class Twin:
             rotor_speed_rad_s=self.omega.copy(),
             eta_rad=float(d.qpos[self._qadr_rot]),
             eta_rate_rad_s=float(d.qvel[self._dadr_rot]),
-            chamber_length_m=self.chamber_lengths_m(),
+            chamber_length_m=lengths,
             chamber_pressure_kpa=self.pneu.p_chamber_kpa.copy(),
             arc=arc,
             p_IS1=d.site_xpos[self._site_tip].copy(),
