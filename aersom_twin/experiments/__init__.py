@@ -19,6 +19,7 @@ EXPERIMENTS: dict[str, str] = {
     "arm-dynamic": "aersom_twin.experiments.arm_dynamic",
     "stiffness": "aersom_twin.experiments.stiffness",
     "load": "aersom_twin.experiments.load",
+    "paper": "aersom_twin.experiments.paper",  # all of the above + the manipulation missions, side by side
 }
 
 

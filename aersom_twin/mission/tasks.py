@@ -128,6 +128,9 @@ class LineResponse:
     quantiles, mean, std, for violin plots) in ``window_s``."""
 
     kind: Literal["line_response"] = spec(doc="metric kind")
+    name: str = spec(doc="metric key suffix: reported as line_response_<name>", pattern=r"[A-Za-z0-9_]+")
+    events: Literal["pushes", "servo_pulls", "vertical_pulls", "all"] = spec(
+        doc="which line disturbances are responded to", default="all")
     window_s: tuple[float, float] = spec(doc="[start, end] of the attitude-error distribution",
                                          items_min=[0.0, 0.0], items_max=[36000.0, 36000.0], unit="s")
     response_s: float = spec(doc="time after each event searched for the peak and convergence", default=6.0,
@@ -276,7 +279,9 @@ def line_response(met: LineResponse, mission, rows: dict) -> dict:
     from aersom_twin.mission.metrics import pose_errors
 
     t, e_p, e_rpy = pose_errors(rows.get("/state", []), rows.get("/command", []))
-    events = [e for e in rows.get("/events", []) if e["kind"] == "disturbance" and e["detail"].startswith("line")]
+    prefix = {"pushes": "line push", "servo_pulls": "line servo pull", "vertical_pulls": "line vertical pull",
+              "all": "line"}[met.events]
+    events = [e for e in rows.get("/events", []) if e["kind"] == "disturbance" and e["detail"].startswith(prefix)]
     resp = []
     for ev in events:
         t0 = ev["t_s"]
@@ -416,7 +421,7 @@ def peg_in_hole(met: PegInHole, mission, rows: dict) -> dict:
 
 def compute_task_metric(met, mission, rows: dict) -> tuple[str, dict]:
     if isinstance(met, LineResponse):
-        return "line_response", line_response(met, mission, rows)
+        return f"line_response_{met.name}", line_response(met, mission, rows)
     if isinstance(met, BladeContact):
         return "blade_contact", blade_contact(met, mission, rows)
     return "peg_in_hole", peg_in_hole(met, mission, rows)

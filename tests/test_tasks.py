@@ -1,0 +1,127 @@
+"""Task objects and task metrics of the paper's manipulation experiments (issue 8): the line sags
+and deflects like a tensioned string, the nut thread turns an aligned bolt in and stalls a
+misaligned one, perception shifts the hole targets per seed, the blade mission's targets are the
+fitted cloud's random contact points, line metrics from rows, and a peg-in-hole run replays to
+identical metrics."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from aersom_twin.interfaces import ExternalForce
+from aersom_twin.mission import load_mission
+from aersom_twin.mission.tasks import LineResponse, line_response, perceived_mission, perception_error_m
+from aersom_twin.sim import ModelConfig, Twin, TwinConfig
+from aersom_twin.sim.task_objects import PegHole, TransmissionLine, task_runtime
+
+ROOT = Path(__file__).resolve().parents[1]
+MISSIONS = ROOT / "missions"
+
+
+def test_line_sags_and_deflects_like_a_tensioned_string():
+    line = TransmissionLine(p_start_I_m=(0.0, -1.2, 0.7), p_end_I_m=(0.0, 1.2, 0.7), tension_n=80.0, n_segments=16)
+    twin = Twin(TwinConfig(model=ModelConfig(end_effector="gripper", scene=(line,)), on_stand=True, p_IB0_m=(1.5, 0, 1.5),
+                           sensor_noise=False))
+    k = 8
+    body = line.segment_body(k)
+    twin.step(3.0)
+    z_rest = float(twin.data.body(body).xpos[2])
+    L = 2.4
+    sag_string = line.mass_per_m_kg * 9.81 * L**2 / (8 * line.tension_n)  # parabolic string, mid-span
+    assert 0.5 * sag_string < 0.7 - z_rest < 2.0 * sag_string
+    F = 10.0
+    twin.add_disturbance(ExternalForce(force_I_n=np.array([F, 0.0, 0.0]), start_s=twin.time_s, duration_s=5.0, ramp_s=0.5,
+                                       body=body, point_B_m=np.array([0, 0, line.segment_length_m() / 2])))
+    twin.step(4.0)
+    dx = float(twin.data.body(body).xpos[0])
+    expect = F / line.lateral_stiffness_n_m(k)
+    assert 0.7 * expect < dx < 1.3 * expect  # static deflection of a string under a point load: F / (T (1/a + 1/b))
+    assert twin.warnings() == {}
+
+
+@pytest.mark.parametrize("eta_deg, turns_min, turns_max", [(90.0, 1.0, 99.0), (84.0, 0.0, 0.15)])
+def test_nut_thread_turns_an_aligned_bolt_and_stalls_a_misaligned_one(eta_deg, turns_min, turns_max):
+    cfg0 = TwinConfig(model=ModelConfig(end_effector="bolt"), on_stand=True, eta0_rad=math.radians(eta_deg), sensor_noise=False)
+    s = Twin(cfg0).state()
+    tip = s.p_IE + 0.05 * s.R_IE[:, 2]
+    hole = PegHole(p_I_m=(float(tip[0]), float(tip[1]), float(tip[2]) + 0.02))  # nut face at the bolt tip, on axis
+    twin = Twin(TwinConfig(model=ModelConfig(end_effector="bolt", scene=(hole,)), on_stand=True,
+                           eta0_rad=math.radians(eta_deg), sensor_noise=False))
+    twin.reset(0, jammed=False)  # tightening happens unjammed (paper: unjam, then tighten)
+    twin.set_command(eta_target_rad=math.radians(eta_deg))
+    (thread,) = task_runtime(twin.model, twin.data, twin.config.model.scene)
+    twin.set_command(spindle_speed_rad_s=10.0)
+    for _ in range(400):  # 2 s
+        thread.update(twin)
+        twin.step(0.005)
+    assert thread.engaged
+    assert turns_min <= thread.turns <= turns_max
+    if eta_deg != 90.0:
+        assert thread.resist_torque_Nm > twin.config.model.end_effector_params.spindle_stall_torque_Nm
+    else:
+        depth = float(twin.data.site_xpos[twin.model.site("scene_hole_nut_face").id][2] - twin.data.site_xpos[twin.model.site("bolt_tip").id][2])
+        assert depth == pytest.approx(thread.turns * hole.thread_pitch_m, abs=0.003)  # screw kinematics
+
+
+def test_perception_error_shifts_the_hole_targets_per_seed():
+    m = load_mission(MISSIONS / "peg_in_hole.yaml").mission
+    e0, e1 = perception_error_m(m, 0), perception_error_m(m, 1)
+    assert e0[2] == 0.0 and not np.allclose(e0, e1)
+    np.testing.assert_array_equal(e0, perception_error_m(m, 0))
+    p = perceived_mission(m, 1)
+    app0 = next(ph for ph in m.phases if ph.type == "approach")
+    app1 = next(ph for ph in p.phases if ph.type == "approach")
+    np.testing.assert_allclose(np.subtract(app1.target.point_m, app0.target.point_m), e1)
+    assert p.scene.task.position_m == m.scene.task.position_m  # the truth stays where it is
+    blade = load_mission(MISSIONS / "blade_contact.yaml").mission
+    assert perceived_mission(blade, 3) is blade
+
+
+def test_blade_mission_targets_are_random_contact_points_of_the_fitted_cloud():
+    from aersom_twin.perception import filter_cloud, fit_cloud, load_cloud, random_contact_targets
+
+    surf = fit_cloud(filter_cloud(load_cloud(ROOT / "web_assets" / "clouds" / "blade_d435i.ply"))[0]).surface
+    tg = random_contact_targets(surf, 20, np.random.default_rng(0))
+    for name in ("blade_contact.yaml", "blade_contact_unjammed.yaml"):
+        m = load_mission(MISSIONS / name).mission
+        apps = [ph for ph in m.phases if ph.type == "approach"]
+        rots = [ph for ph in m.phases if ph.type == "rotate"]
+        for ph, k in zip(apps, (16, 5, 10)):
+            np.testing.assert_allclose(ph.target.point_m, tg[k].p_I, atol=2e-4)
+            np.testing.assert_allclose(ph.target.normal, tg[k].n_I, atol=2e-4)
+        for ph, k in zip(rots, (5, 10)):  # tool axis along -n: eta = asin(n_z)
+            assert ph.eta_deg == pytest.approx(math.degrees(math.asin(tg[k].n_I[2])), abs=0.1)
+
+
+def _rows(t, x, events):
+    st = [{"t_s": float(a), "p_IB": [float(b), 0.0, 1.0], "q_IB": [1.0, 0.0, 0.0, 0.0]} for a, b in zip(t, x)]
+    cm = [{"t_s": float(a), "p_IB_d": [0.0, 0.0, 1.0], "q_IB_d": [1.0, 0.0, 0.0, 0.0]} for a in t]
+    ev = [{"t_s": e, "kind": "disturbance", "phase_index": 0, "phase": "", "detail": f"line push 0.{i}: [15, 0, 0] N"}
+          for i, e in enumerate(events)]
+    return {"/state": st, "/command": cm, "/events": ev}
+
+
+def test_line_response_peak_and_convergence_from_rows():
+    t = np.arange(0.0, 20.0, 0.005)
+    x = np.where((t >= 5.0) & (t < 7.0), 0.04 * np.sin(np.pi * (t - 5.0) / 2.0), 0.0)  # 4 cm bump, back at 7 s
+    met = LineResponse(kind="line_response", name="p", events="pushes", window_s=(0.0, 20.0), response_s=6.0, band_m=0.01)
+    out = line_response(met, None, _rows(t, x, [5.0]))
+    (r,) = out["responses"]
+    assert r["peak_cm"]["x"] == pytest.approx(4.0, abs=0.01)
+    settle = 5.0 + 2.0 - 2.0 / np.pi * math.asin(0.25)  # last time above 1 cm
+    assert r["convergence_s"] == pytest.approx(settle - 5.0, abs=0.01)
+    assert out["summary"]["events"] == 1 and out["attitude_error_deg"]["norm"]["mean"] == pytest.approx(0.0)
+
+
+def test_peg_in_hole_run_replays_to_identical_metrics(tmp_path):
+    from aersom_twin.recording.replay import replay, run_mission
+
+    res = run_mission(MISSIONS / "peg_in_hole.yaml", seed=4, out_dir=tmp_path)
+    assert res.status == "completed", res.reason
+    m = res.metrics["peg_in_hole"]
+    assert m["inserted"] and m["insertion_lateral_error_mm"] < 8.8 + 0.5  # inside the bore's play
+    assert m["spindle_turns"] > 5.5
+    rep = replay(res.recording)
+    assert rep["metrics_max_abs_diff"] == 0.0
