@@ -196,6 +196,7 @@ def fly(schedule: RobustFlightSchedule, controller_config: FlightControllerConfi
     R_d_T = ref.R_IB_d.T
     diverged = None
     t_wall = time.perf_counter()
+    t_cpu = time.process_time()
     k_done = 0
     for k in range(n + 1):
         if k:
@@ -218,10 +219,11 @@ def fly(schedule: RobustFlightSchedule, controller_config: FlightControllerConfi
             diverged = f"lost control at t = {t[k]:.2f} s (|e_p| {np.linalg.norm(e_p[k]):.2f} m, tilt {math.degrees(math.acos(max(-1.0, min(1.0, st.vehicle.R_IB[2, 2])))):.0f} deg)"
             break
     wall = time.perf_counter() - t_wall
+    cpu = time.process_time() - t_cpu
     sl = slice(0, k_done)
     return {
         "t_s": t[sl], "e_p_I_m": e_p[sl], "e_rpy_rad": e_rpy[sl], "eta_rad": eta[sl], "ext_wrench_B": W_ext[sl],
-        "ctrl": ctrl.log.arrays(), "wall_s": wall, "sim_s": float(t[k_done - 1]), "diverged": diverged,
+        "ctrl": ctrl.log.arrays(), "wall_s": wall, "cpu_s": cpu, "sim_s": float(t[k_done - 1]), "diverged": diverged,
     }
 
 
@@ -297,6 +299,8 @@ def run(seed: int = 0) -> dict:
         "settle_time_2cm_s": _settle_time_s(main),
         "diverged": main["diverged"],
         "realtime_factor": round(main["sim_s"] / main["wall_s"], 2),
+        # CPU time of this process: the machine is shared, wall time depends on the others' load
+        "realtime_factor_cpu": round(main["sim_s"] / max(main["cpu_s"], 1e-9), 2),
         "pulls": [
             {"start_s": round(p.start_s, 3), "duration_s": round(p.duration_s, 3), "force_I_n": [round(float(x), 3) for x in p.force_I_n]}
             for p in sched.pulls
@@ -354,6 +358,9 @@ def render(report: dict) -> str:
         f"estimator: pull peak {e['pull_peak_force_n']:.2f} N, estimated peak {e['estimated_peak_force_n']:.2f} N "
         f"(before the pulls {e['estimated_force_before_pulls_mean_n']:.2f} N)"
     )
-    lines.append(f"settled within 2 cm at {report['settle_time_2cm_s']} s; real-time factor {report['realtime_factor']}x")
+    lines.append(
+        f"settled within 2 cm at {report['settle_time_2cm_s']} s; real-time factor {report['realtime_factor']}x "
+        f"(CPU {report.get('realtime_factor_cpu', float('nan'))}x)"
+    )
     lines += [f"  [{'ok' if v else 'FAIL'}] {k}" for k, v in checks(report).items()]
     return "\n".join(lines)

@@ -16,7 +16,8 @@ from aersom_twin.control.flight._trajectory import HoverPoint, HoverTrajectory, 
 
 def flight_controller_us(n_updates: int = 2000) -> float:
     """Microseconds per ``FlightController.update`` at hover with a moving rotary joint (for
-    ``aersom-twin bench``); measured by running the controller, best of three batches."""
+    ``aersom-twin bench``); measured by running the controller, best of three batches, in CPU
+    time of this process (the machine is shared, so wall time would count the others' load)."""
     import time
 
     import numpy as np
@@ -45,10 +46,10 @@ def flight_controller_us(n_updates: int = 2000) -> float:
     best = float("inf")
     for _ in range(3):
         ctrl.reset()
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for s in sensors:
             ctrl.update(s, ref)
-        best = min(best, (time.perf_counter() - t0) / n_updates * 1e6)
+        best = min(best, (time.process_time() - t0) / n_updates * 1e6)
     return best
 
 
