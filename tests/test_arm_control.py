@@ -114,7 +114,7 @@ def identified():
 def sensors(l):
     pose = VehiclePose(p_IB=np.zeros(3), R_IB=np.eye(3), v_IB=np.zeros(3), omega_B=np.zeros(3))
     return Sensors(t_s=0.0, mocap=pose, rotor_speed_rad_s=np.zeros(6), eta_rad=0.0, eta_rate_rad_s=0.0,
-                   chamber_pressure_kpa=np.zeros(3), chamber_length_m=l, p_S0S1_m=forward_kinematics(l)[1], jammed=True)
+                   chamber_pressure_kpa=np.zeros(3), chamber_length_m=l, p_S0S1_m=forward_kinematics(l)[1], jammed=False)
 
 
 def run(mode, eupi, seed=0, steps=120):
@@ -192,3 +192,17 @@ def test_isotonic_stair_programme():
 
     lv = stair_programme((8.0, 4.0), stair_kpa=4.0)
     assert lv == [-4.0, -8.0, -4.0, 0.0, -4.0, 0.0]
+
+
+def test_controller_holds_its_command_while_jammed():
+    ctl = ArmController(ArmControllerConfig(mode="pid"))
+    l = np.full(3, 0.160)
+    target = forward_kinematics(np.array([0.155, 0.158, 0.156]))[1]
+    u0 = ctl.update(sensors(l), target)
+    s_j = sensors(l)
+    from dataclasses import replace
+
+    s_j = replace(s_j, jammed=True)
+    for _ in range(20):
+        np.testing.assert_array_equal(ctl.update(s_j, target), u0)
+    assert not np.array_equal(ctl.update(sensors(l), target), u0)  # released: integrates again

@@ -8,8 +8,11 @@ lateral on the arm as it goes. The arm converges for ``CONVERGE_S`` first (not c
 stage is from the command of its angle (for -90: the hold before the first move) to the next
 command, and reports the largest deviation of the true tip from the target in S0 (mm).
 
-``LAYER_JAMMED``: the stiffening layer state during the test (the paper's driven state has the
-layer on the arm; see the report for the other state as well).
+The stiffening layer follows Eq.StiffeningLayer.1 as the missions apply it (``jam_for_phase(
+"move_rotary")``: ON): the arm converges unjammed, the layer is jammed at that shape
+(``JAM_SETTLE_S`` not counted) and the controller holds its pressures while jammed. The run with
+the layer unjammed throughout (controller active, the paper's "driven state" read literally) is
+reported beside it.
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ import math
 
 import numpy as np
 
-from aersom_twin.control.arm import ArmController
+from aersom_twin.control.arm import ArmController, jam_for_phase
 from aersom_twin.experiments import render_rows
 from aersom_twin.experiments.arm_ablation import controller_config, teach_target, tip_in_S0, train_agent
 from aersom_twin.experiments.hysteresis import identify_twin_chambers, make_bench_twin
@@ -28,16 +31,18 @@ STAGES_DEG = (-90.0, -60.0, -30.0, 0.0)
 TARGET_PRESSURES_KPA = (-30.0, -30.0, -30.0)  # straight arm at mid-range contraction
 CONVERGE_S = 6.0
 HOLD_S = 5.0
+JAM_SETTLE_S = 1.0
 PAPER_MAX_DEVIATION_MM = 4.8
 
 
-def stage_deviation(twin, ctl, target: np.ndarray, jam_after_converge: bool) -> dict[str, float]:
+def stage_deviation(twin, ctl, target: np.ndarray, jammed: bool) -> dict[str, float]:
     dt = 1.0 / ARM_CONTROL.rate_hz
     twin.set_loops(arm=ctl)
     twin.set_arm_target(target)
     twin.step(CONVERGE_S)
-    if jam_after_converge:
+    if jammed:  # jam at the converged shape before the test, as the robot does before moving
         twin.set_command(jam=True)
+        twin.step(JAM_SETTLE_S)
     out: dict[str, float] = {}
     for k, deg in enumerate(STAGES_DEG):
         if k > 0:
@@ -57,16 +62,19 @@ def run(seed: int = 0) -> dict:
     models, _ = identify_twin_chambers(seed)
     agent = train_agent(models, seed)
     target = teach_target(seed, TARGET_PRESSURES_KPA)
+    jam = jam_for_phase("move_rotary")  # Eq.StiffeningLayer.1 as the missions apply it
     res = {}
-    for name, jam in (("unjammed", False), ("jammed_after_converge", True)):
+    for name, jammed in (("jammed", True), ("unjammed", False)):
         twin = make_bench_twin(seed)
         ctl = ArmController(controller_config("rl_adaptive"), hysteresis=models, agent=agent, rng=np.random.default_rng(seed))
-        res[name] = stage_deviation(twin, ctl, target, jam)
+        res[name] = stage_deviation(twin, ctl, target, jammed)
     return {
         "experiment": "arm-dynamic",
         "seed": seed,
-        "max_deviation_mm": res["unjammed"],
-        "max_deviation_jammed_mm": res["jammed_after_converge"],
+        "max_deviation_mm": res["jammed" if jam else "unjammed"],
+        "layer": "jammed" if jam else "unjammed",
+        "max_deviation_jammed_mm": res["jammed"],
+        "max_deviation_unjammed_mm": res["unjammed"],
         "target_S0_mm": [round(float(v) * 1000.0, 2) for v in target],
         "paper_max_deviation_mm": PAPER_MAX_DEVIATION_MM,
     }
@@ -78,7 +86,8 @@ def passed(report: dict) -> bool:
 
 def render(report: dict) -> str:
     rows = [
-        (f"{k} deg", f"<= {report['paper_max_deviation_mm']}", f"{v:.2f}   (jammed after converging: {report['max_deviation_jammed_mm'][k]:.2f})")
+        (f"{k} deg", f"<= {report['paper_max_deviation_mm']}",
+         f"jammed {report['max_deviation_jammed_mm'][k]:.2f}   unjammed {report['max_deviation_unjammed_mm'][k]:.2f}")
         for k, v in report["max_deviation_mm"].items()
     ]
     return render_rows("Soft-arm dynamic end tracking (fig_Exp2_2): max tip deviation per stage (mm)", rows)

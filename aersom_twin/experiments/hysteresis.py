@@ -26,7 +26,8 @@ TRAIN_AMPLITUDES_KPA = (60.0, 40.0, 20.0)
 HELD_OUT_AMPLITUDES_KPA = (48.0, 28.0)
 STAIR_KPA = 4.0
 SETTLE_S = 0.3
-AVERAGE_S = 0.2
+# long enough that the averaged length's noise (0.3 mm / sqrt(72)) is well below the loop width
+AVERAGE_S = 0.6
 NOISE_MARGIN_MM = 0.3  # issue 5: held-out RMS below sensor noise + 0.3 mm
 LINEAR_RATIO_MIN = 3.0  # and at least 3x lower than a linear fit
 

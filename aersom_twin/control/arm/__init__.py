@@ -36,7 +36,7 @@ def arm_controller_us(n: int = 2000) -> float:
     sensors = [
         Sensors(t_s=k / 20.0, mocap=pose, rotor_speed_rad_s=np.zeros(6), eta_rad=0.0, eta_rate_rad_s=0.0,
                 chamber_pressure_kpa=np.zeros(3), chamber_length_m=0.155 + 0.005 * rng.standard_normal(3),
-                p_S0S1_m=np.array([0.0, 0.0, 0.155]), jammed=True)
+                p_S0S1_m=np.array([0.0, 0.0, 0.155]), jammed=False)
         for k in range(64)
     ]
     targets = [np.array([0.02 * np.cos(k), 0.02 * np.sin(k), 0.15]) for k in range(64)]

@@ -11,7 +11,8 @@ inverse of the identified EUPI model (``control.hysteresis``) of each chamber.
 
 Units of k_i = 0.15 and k_d = 0.5 (Table_Parameter; the paper gives none). assumed: the discrete
 per-sample form of a 20 Hz ROS loop, i.e. k_i multiplies the running *sum* of errors (kPa per mm
-per sample) and k_d the per-sample error *difference* (kPa per mm). The derivative acts on the
+per sample) and k_d the per-sample error *difference* (kPa per mm); read in seconds instead
+(k_d = 0.5 kPa s/mm) the derivative term drives the twin's arm unstable. The derivative acts on the
 error low-passed by ``derivative_filter`` (the sensed length is noisy); anti-windup stops the
 sum when the command saturates in the error's direction. All three modes share these.
 
@@ -22,8 +23,11 @@ PID with ``k_p_fixed`` and no feedforward. Only the k_p adaptation differs.
 Actions (designed; the paper gives none), [k_p0, lambda_1, lambda_2, lambda_3] with lambda_3 in
 mm: each is a gain curve rising from k_p0 near zero error to k_p0 + lambda_1 e^lambda_2 at large
 error, with the knee at |e| ~ lambda_3. A1 is the most aggressive (far from the target, S1/S7
-may use only it), A4 the gentlest (only allowed inside +-2 mm); A2/A3 in between, so the learned
-choice in S2..S6 trades approach speed against overshoot and noise (values in ``DEFAULT_ACTIONS``).
+may use only it), A4 the gentlest (allowed only in S4, +-0.5 mm); A2/A3 in between, so the
+learned choice in S2..S6 trades approach speed against overshoot and noise. All four stay at
+<= 0.22 kPa/mm below 2 mm: on the twin's bench a fixed k_p of ~1 kPa/mm already limit-cycles
+(the unjammed arm swings at ~2 Hz, lightly damped, behind the valve and motion-capture lag).
+Values in ``DEFAULT_ACTIONS``.
 
 numpy only (+ arm kinematics, params, interfaces).
 """
@@ -75,6 +79,9 @@ class ArmControllerConfig:
     learning: bool = True
     # assumed: first-order low-pass (per-sample weight) on the error fed to the derivative term
     derivative_filter: float = 0.5
+    # while the stiffening layer is jammed the arm holds its shape and the chamber lengths barely
+    # follow the pressure: hold the last command (no integration, no learning) instead of winding up
+    hold_when_jammed: bool = True
     arm: SoftArmParams = SOFT_ARM
 
     def __post_init__(self) -> None:
@@ -141,6 +148,10 @@ class ArmController:
         l = np.asarray(sensors.chamber_length_m, float)
         if l.shape != (3,) or not np.all(np.isfinite(l)):
             raise ValueError("sensors.chamber_length_m must be a finite (3,) array")
+        if self.config.hold_when_jammed and sensors.jammed and "u_kpa" in self.last:
+            self._ef = None  # restart the derivative filter on release
+            self._state = [None, None, None]
+            return np.array(self.last["u_kpa"], float)
         return self.step_lengths(l_d, l)
 
     def step_lengths(self, l_d_m: np.ndarray, l_m: np.ndarray) -> np.ndarray:
