@@ -80,6 +80,14 @@ class RecordingWriter:
         self._w.add_message(channel_id=self._channels[topic], log_time=ns, publish_time=ns, data=_dumps(msg))
         self.n_messages += 1
 
+    def write_many(self, t_s: float, items: list[tuple[str, dict]]) -> None:
+        """Several JSON messages at the same sim time (one tick's rows)."""
+        ns = self.start_ns + int(round(t_s * 1e9))
+        add, ch = self._w.add_message, self._channels
+        for topic, msg in items:
+            add(channel_id=ch[topic], log_time=ns, publish_time=ns, data=_dumps(msg))
+        self.n_messages += len(items)
+
     def maybe_flush(self) -> None:
         now = time.monotonic()
         if now - self._last_flush >= self._flush_interval_s:
@@ -206,6 +214,9 @@ class McapRecorder:
 
     def on_record(self, topic: str, t_s: float, row: dict) -> None:
         self.writer.write(topic, t_s, row)  # type: ignore[union-attr]
+
+    def on_rows(self, t_s: float, items: list[tuple[str, dict]]) -> None:
+        self.writer.write_many(t_s, items)  # type: ignore[union-attr]
 
     def on_poses(self, t_s: float, poses) -> None:
         w = self.writer
