@@ -8,7 +8,6 @@ Imports the standard library, numpy, yaml, params and arm (workspace and IK for 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal, Union
