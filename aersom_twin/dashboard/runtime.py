@@ -321,6 +321,12 @@ class LiveTwin:
             except Exception as exc:
                 log.warning("chart sampler failed: %s", exc)
         extra_fn = getattr(self.driver, "extra", None)
+        extra = extra_fn() if callable(extra_fn) else {}
+        ref = getattr(twin, "flight_reference", None)
+        if callable(ref):
+            ref = ref(float(state.t_s))
+        if ref is not None and getattr(twin, "flight", None) is not None:
+            extra["reference_p_IB"] = np.asarray(ref.p_IB_d, dtype=float)
         return LiveSnapshot(
             t_s=float(state.t_s),
             wall_s=wall_s,
@@ -332,5 +338,5 @@ class LiveTwin:
             driver=self.driver.name,
             diverged=self.halted or getattr(twin, "diverged", None),
             error=self.error,
-            extra=extra_fn() if callable(extra_fn) else {},
+            extra=extra,
         )

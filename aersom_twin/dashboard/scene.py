@@ -140,6 +140,7 @@ class SceneSync:
                     last_t_s = snap.t_s
                     n += 1
                     self.show_poses(snap.poses, trail_point=snap.state.p_IE, draw_trail=(n % 6 == 0))
+                    self._show_reference(snap.extra.get("reference_p_IB"))
             except Exception:  # drawing must never stop; log and keep streaming
                 log.exception("scene sync failed")
             delay = next_t - time.perf_counter()
@@ -168,6 +169,15 @@ class SceneSync:
                     else:
                         self._trail_handle.points = seg
         self.frames_sent += 1
+
+    def _show_reference(self, p) -> None:
+        """The flight reference the controller tracks now (the mission's or the gizmo's)."""
+        if p is None:
+            return
+        if self._target_handle is None:
+            self._target_handle = self.server.scene.add_icosphere(
+                "/targets/reference", radius=0.025, color=(255, 170, 0), opacity=0.8, cast_shadow=False)
+        self._target_handle.position = tuple(float(x) for x in p)
 
     def set_trail_visible(self, visible: bool) -> None:
         self.show_trail = visible

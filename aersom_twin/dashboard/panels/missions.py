@@ -237,6 +237,18 @@ class MissionPanel:
         recs = self.dash.panels.get("Recordings")
         if recs is not None:
             threading.Thread(target=recs.rescan_safe, daemon=True).start()
+        manual = self.dash.panels.get("Manual")
+        if manual is not None:
+            manual.sync_from_twin()  # manual control takes over from where the mission left the reference
+
+    def close(self) -> None:
+        """Server shutting down: abort a running mission so its recording is finished."""
+        with self.dash.control:
+            r = self.runner
+            if r is not None and not r.finished:
+                r.abort("dashboard stopped")
+                if r.status == "running":
+                    r.step(1)  # the runner finishes an abort at its next tick (writes the MCAP footer)
 
     def refresh(self) -> None:
         r = self.runner

@@ -245,7 +245,7 @@ class PerceptionPanel:
                                          version=self.state.version + 1)
         self._clear_surface()
         self._draw_cloud()
-        pose = "camera pose from the file" if raw.p_I_m is not None else "no camera pose in the file: points taken in I"
+        pose = "camera pose known" if raw.p_I_m is not None else "no camera pose in the file: points taken in I"
         self.info.content = (
             f"**Cloud**: {source}, {len(raw)} points ({pose}).\n\n"
             f"Filtered: {report.removed_out_of_range} out of range, {report.removed_outliers} outliers removed, "

@@ -31,6 +31,9 @@ class StatusPanel:
                 dash.notify(event.client, "Reset twin", "A mission is running: abort it first.", level="warning")
                 return
             dash.live.reset()
+            manual = dash.panels.get("Manual")
+            if manual is not None:
+                manual.sync_from_twin()
 
         @recharge.on_click
         @dash.guarded("Swap battery")
