@@ -12,7 +12,9 @@ quantitative or qualitative result of the paper::
 
 ``agrees`` is the comparison stated in each row's quantity (the paper's tolerance where the issue
 gives one; "same order" = within a factor of 2 for Table_Exp1 entries). Env ``AERSOM_PAPER_ONLY``
-(comma list of bench names and/or ``missions``) restricts what runs.
+(comma list of bench names and/or ``missions``) and ``AERSOM_PAPER_VARIANTS`` (mission variants)
+restrict what runs; ``AERSOM_PAPER_FROM`` (comma list of earlier ``--json`` reports) reuses their
+results (split a long run over several processes, then merge).
 
 Imports experiments, mission (runner, format) and numpy; the missions run without recording.
 """
@@ -266,15 +268,41 @@ def _selected() -> tuple[list[str], bool]:
     return [n for n in names if n in want], "missions" in want
 
 
+def _previous(seeds: list[int]) -> tuple[dict, list[dict], set]:
+    """Mission summaries and bench rows of earlier reports named in env ``AERSOM_PAPER_FROM``
+    (comma list of JSON files written by ``--json``; same seeds), reused instead of rerun."""
+    import json
+
+    missions, rows, benches = {}, [], set()
+    for f in filter(None, (x.strip() for x in os.environ.get("AERSOM_PAPER_FROM", "").split(","))):
+        rep = json.loads(Path(f).read_text())
+        if rep.get("seeds") != seeds:
+            raise ValueError(f"{f}: seeds {rep.get('seeds')} differ from {seeds}")
+        for v, runs in rep.get("missions", {}).items():
+            if runs and all(r is not None for r in runs):
+                missions[v] = runs
+        for name in rep.get("bench", {}):
+            benches.add(name)
+        mission_exps = {r["experiment"] for r in mission_rows(rep.get("missions", {}))}
+        rows += [r for r in rep.get("rows", []) if r["experiment"] not in mission_exps]
+    return missions, rows, benches
+
+
 def run(seed: int = 0) -> dict:
     n_seeds = int(os.environ.get("AERSOM_PAPER_SEEDS", N_SEEDS))
     seeds = list(range(seed, seed + n_seeds))
     names, with_missions = _selected()
-    jobs = [("mission", v, s) for v in VARIANTS for s in seeds] if with_missions else []
+    prev_missions, prev_rows, prev_bench = _previous(seeds)
+    variants = [v for v in VARIANTS if v not in prev_missions]
+    if os.environ.get("AERSOM_PAPER_VARIANTS"):
+        variants = [v for v in variants if v in os.environ["AERSOM_PAPER_VARIANTS"].split(",")]
+    names = [n for n in names if n not in prev_bench]
+    jobs = [("mission", v, s) for v in variants for s in seeds] if with_missions else []
     jobs = [("bench", n, seed) for n in names] + jobs
-    bench, missions = {}, {v: [None] * len(seeds) for v in VARIANTS} if with_missions else {}
+    bench = {}
+    missions = {v: [None] * len(seeds) for v in variants} if with_missions else {}
     workers = max(1, min(len(jobs), int(os.environ.get("AERSOM_PAPER_WORKERS", os.cpu_count() or 1))))
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    with ProcessPoolExecutor(max_workers=max(workers, 1)) as pool:
         futs = [pool.submit(_bench, n, s) if kind == "bench" else pool.submit(_mission, n, s) for kind, n, s in jobs]
         for f in futs:
             out = f.result()
@@ -285,9 +313,12 @@ def run(seed: int = 0) -> dict:
                 v, s, summ = out
                 missions[v][seeds.index(s)] = summ
                 print(f"paper: {v} seed {s}: {summ.get('status')}", file=sys.stderr, flush=True)
-    rows = bench_rows(bench) + mission_rows(missions)
-    return {"experiment": "paper", "seeds": seeds, "rows": rows, "missions": missions,
-            "bench": {k: ({"passed": b["passed"]} if "error" not in b else b) for k, b in bench.items()},
+    missions = {**prev_missions, **missions}
+    missions = {v: missions[v] for v in VARIANTS if v in missions}
+    rows = prev_rows + bench_rows(bench) + mission_rows(missions)
+    bench_out = {k: ({"passed": b["passed"]} if "error" not in b else b) for k, b in bench.items()}
+    bench_out.update({k: {"reused": True} for k in prev_bench})
+    return {"experiment": "paper", "seeds": seeds, "rows": rows, "missions": missions, "bench": bench_out,
             "agree": sum(r["agrees"] for r in rows), "total": len(rows)}
 
 

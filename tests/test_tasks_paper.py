@@ -1,0 +1,72 @@
+"""``experiment paper``: registered; the mission rows compare both sides of each claim of the paper
+from per-seed summaries (no simulation here); bench rows from a report; reports merge."""
+
+import json
+
+from aersom_twin import experiments
+from aersom_twin.experiments import paper
+
+
+def _line(peak, conv, att_std, status="completed"):
+    part = {"mean_peak_cm": peak, "mean_convergence_s": conv, "events": 3, "att_std_deg": att_std, "att_q95_deg": 3 * att_std,
+            "att_mean_deg": att_std}
+    return {"status": status, "reason": "", "pushes": part, "servo_pulls": part, "vertical_pulls": part}
+
+
+def test_paper_is_registered_and_rows_follow_the_numbers():
+    assert experiments.load("paper") is paper
+    missions = {
+        "line_grasp": [_line(3.0, 4.0, 1.0)] * 5,
+        "line_grasp_unjammed": [_line(2.0, 3.0, 0.8)] * 5,
+        "line_grasp_rigid": [_line(3.5, 5.0, 2.0, "failed")] * 5,
+        "peg_in_hole": [{"inserted": True, "insertion_lateral_error_mm": 3.0, "tightened_turns": 6.0, "success": True}] * 4
+        + [{"inserted": True, "insertion_lateral_error_mm": 6.0, "tightened_turns": 0.0, "success": False}],
+        "peg_in_hole_unjammed": [{"inserted": False, "insertion_lateral_error_mm": 12.0, "tightened_turns": 0.0, "success": False}] * 5,
+    }
+    rows = paper.mission_rows(missions)
+    by = {r["quantity"]: r for r in rows}
+    peak = next(r for q, r in by.items() if q.startswith("peak position deviation"))
+    assert peak["agrees"] and "jammed 3.0 / unjammed 2.0" in peak["twin"]
+    assert all(r["agrees"] for q, r in by.items() if "soft (" in q and "spread" in q)
+    held = next(r for q, r in by.items() if q.startswith("line_grasp_rigid: line held"))
+    assert not held["agrees"] and held["twin"] == "0/5"
+    succ = next(r for q, r in by.items() if q.startswith("jam-then-unjam success"))
+    assert succ["agrees"] and succ["twin"] == "4/5"
+    fewer = next(r for q, r in by.items() if q.startswith("unjammed throughout"))
+    assert fewer["agrees"]
+    for r in rows:
+        assert set(r) == {"experiment", "quantity", "unit", "paper", "twin", "agrees"}
+        json.dumps(r)
+    # the other way round disagrees
+    swapped = dict(missions, line_grasp=missions["line_grasp_unjammed"], line_grasp_unjammed=missions["line_grasp"])
+    peak2 = next(r for r in paper.mission_rows(swapped) if r["quantity"].startswith("peak position deviation"))
+    assert not peak2["agrees"]
+
+
+def test_bench_rows_from_reports_and_broken_ones():
+    rep = {"workspace": {"passed": True, "report": {"length_mm": 140.0, "width_mm": 150.0, "height_mm": 30.0,
+                                                    "paper": {"length_mm": 138.0, "width_mm": 158.0, "height_mm": 42.0}}},
+           "load": {"error": "RuntimeError: boom"}}
+    rows = paper.bench_rows(rep)
+    ws = {r["quantity"]: r["agrees"] for r in rows if r["experiment"].startswith("workspace")}
+    assert ws["length"] and ws["width"] and not ws["height"]
+    assert any(r["experiment"] == "load" and not r["agrees"] and "boom" in r["twin"] for r in rows)
+
+
+def test_reports_merge_without_rerunning(tmp_path, monkeypatch):
+    runs = {"peg_in_hole": [{"inserted": True, "insertion_lateral_error_mm": 3.0, "tightened_turns": 6.0, "success": True}] * 2}
+    (tmp_path / "a.json").write_text(json.dumps({"experiment": "paper", "seeds": [0, 1], "rows": [], "missions": runs,
+                                                 "bench": {}}))
+    bench_row = {"experiment": "workspace (fig_forwardKin(c))", "quantity": "length", "unit": "mm", "paper": 138.0,
+                 "twin": 139.0, "agrees": True}
+    (tmp_path / "b.json").write_text(json.dumps({"experiment": "paper", "seeds": [0, 1], "rows": [bench_row], "missions": {},
+                                                 "bench": {"workspace": {"passed": True}}}))
+    monkeypatch.setenv("AERSOM_PAPER_FROM", f"{tmp_path / 'a.json'},{tmp_path / 'b.json'}")
+    monkeypatch.setenv("AERSOM_PAPER_SEEDS", "2")
+    monkeypatch.setenv("AERSOM_PAPER_ONLY", "workspace,missions")
+    monkeypatch.setenv("AERSOM_PAPER_VARIANTS", "peg_in_hole")
+    rep = paper.run(seed=0)
+    assert rep["missions"]["peg_in_hole"] == runs["peg_in_hole"]
+    assert bench_row in rep["rows"]
+    assert any(r["quantity"].startswith("jam-then-unjam success") and r["twin"] == "2/2" for r in rep["rows"])
+    assert "paper" in paper.render(rep) or rep["total"] == len(rep["rows"])
