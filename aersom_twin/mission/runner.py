@@ -59,6 +59,7 @@ class RunResult:
     cpu_time_s: float = 0.0  # CPU time of this process over the run
     # wall time spent in the sinks (recording: drawing data, file writes, flushes, close) within wall_time_s
     sink_time_s: float = 0.0
+    sink_cpu_s: float = 0.0  # CPU time spent in the sinks, within cpu_time_s
 
     @property
     def realtime_factor(self) -> float:
@@ -72,7 +73,8 @@ class RunResult:
         return {"mission": self.mission, "status": self.status, "reason": self.reason,
                 "sim_time_s": self.sim_time_s, "wall_time_s": self.wall_time_s,
                 "realtime_factor": self.realtime_factor, "recording": self.recording, "metrics": self.metrics,
-                "seed": self.seed, "cpu_time_s": self.cpu_time_s, "sink_time_s": self.sink_time_s}
+                "seed": self.seed, "cpu_time_s": self.cpu_time_s, "sink_time_s": self.sink_time_s,
+                "sink_cpu_s": self.sink_cpu_s}
 
 
 def expand_disturbances(m: F.Mission, seed: int) -> list[tuple[str, ExternalForce]]:
@@ -186,6 +188,8 @@ class MissionRunner:
         self._cpu0 = 0.0
         self._sink_s = 0.0
         self._prep_s = 0.0
+        self._sink_cpu_s = 0.0
+        self._prep_cpu_s = 0.0
         self._pending_dist: list[tuple[str, ExternalForce]] = []
         self.memory: dict = {}
         self._started_sinks: list = []
@@ -317,21 +321,23 @@ class MissionRunner:
             self.home_m = np.asarray(rb.start.position_m, float)
             self.reference: FlightReference | None = twin.flight_reference if flying else None
             self.state = twin.state()
-            t_prep = time.perf_counter()
+            t_prep, c_prep = time.perf_counter(), time.process_time()
             if self.sinks:  # the heavy, once-only drawing data before the clock starts (realtime pacing)
                 self._cache = {"meshes": self.body_meshes(), "cloud": self.scene_cloud(),
                                "surface": self.scene_surface_mesh()}
-            t_prep = time.perf_counter() - t_prep
+            t_prep, c_prep = time.perf_counter() - t_prep, time.process_time() - c_prep
             self.start_ns = time.time_ns()
             self._wall0 = time.perf_counter()
-            self._cpu0 = time.process_time()
+            self._cpu0 = time.process_time() - c_prep
             self._sink_s = self._prep_s = t_prep  # part of the run's wall time: recording costs it
+            self._sink_cpu_s = self._prep_cpu_s = c_prep
             self.status = "running"
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             for s in self.sinks:
                 s.on_start(self)
                 self._started_sinks.append(s)
             self._sink_s += time.perf_counter() - t0
+            self._sink_cpu_s += time.process_time() - c0
             self._record(self.state, twin.sensors())
             self._enter(0)
 
@@ -453,10 +459,11 @@ class MissionRunner:
 
     def _after_tick(self) -> None:
         if self.sinks:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             for s in self.sinks:
                 s.on_tick(self.t_s)
             self._sink_s += time.perf_counter() - t0
+            self._sink_cpu_s += time.process_time() - c0
         for cb in self.listeners:
             cb(self)
 
@@ -476,7 +483,7 @@ class MissionRunner:
         for topic, row in out:
             self.rows[topic].append(row)
         if self.sinks:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             for s in self.sinks:
                 s.on_rows(t, out)
             if self._tick % R.TF_EVERY == 0:
@@ -484,6 +491,7 @@ class MissionRunner:
                 for s in self.sinks:
                     s.on_poses(t, poses)
             self._sink_s += time.perf_counter() - t0
+            self._sink_cpu_s += time.process_time() - c0
 
     def _finish(self, status: str, reason: str) -> None:
         if self.finished:
@@ -497,13 +505,14 @@ class MissionRunner:
         except Exception as exc:  # noqa: BLE001 - a metric bug must not lose the recording
             metrics = {"error": f"{type(exc).__name__}: {exc}"}
         row = {"t_s": self.t_s, "status": status, "reason": reason, "metrics": metrics}
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for s in self._started_sinks:
             try:
                 s.on_record("/metrics", self.t_s, row)
             finally:
                 s.on_finish(self, self._result(status, reason, metrics))
         self._sink_s += time.perf_counter() - t0
+        self._sink_cpu_s += time.process_time() - c0
         # wall and CPU time up to the finished file (the recorder's close is part of the run's cost)
         self.result = self._result(status, reason, metrics)
 
@@ -512,6 +521,7 @@ class MissionRunner:
                          wall_time_s=time.perf_counter() - self._wall0 - self._wall_paused + self._prep_s,
                          seed=self.seed,
                          metrics=metrics, cpu_time_s=time.process_time() - self._cpu0, sink_time_s=self._sink_s,
+                         sink_cpu_s=self._sink_cpu_s,
                          recording=next((str(s.path) for s in self.sinks if getattr(s, "path", None)), None))
 
     # ------------------------------------------------------------------ blocking use

@@ -15,7 +15,8 @@ ROBUST_FLIGHT = MISSIONS_DIR / "robust_flight.yaml"
 
 
 def realtime_factors(mission: str | Path = ROBUST_FLIGHT, repeats: int = 1, seed: int | None = None) -> dict:
-    """{"recording_share_pct" (wall time inside the recorder over the rest of the same run),
+    """{"recording_share_pct" / "recording_share_cpu_pct" (wall / CPU time inside the recorder over
+    the rest of the same run: one run, so insensitive to load changing between runs),
     "twin_realtime_factor", "twin_realtime_factor_recording", "recording_overhead_pct" (wall),
     "recording_overhead_cpu_pct" (process CPU time: insensitive to other load), wall/CPU times,
     "sim_time_s", "recording_bytes"}: sim time over wall time from run start to the finished file,
@@ -45,7 +46,9 @@ def realtime_factors(mission: str | Path = ROBUST_FLIGHT, repeats: int = 1, seed
         # inside the recorded runs: wall time spent recording over the rest of the run (one number per
         # run, so not disturbed by load changes between two runs); best (lowest-wall) recorded run
         "recording_share_pct": 100.0 * b.sink_time_s / (b.wall_time_s - b.sink_time_s),
+        "recording_share_cpu_pct": 100.0 * b.sink_cpu_s / (b.cpu_time_s - b.sink_cpu_s),
         "sink_time_s": b.sink_time_s,
+        "sink_cpu_s": b.sink_cpu_s,
         "recording_overhead_cpu_pct": 100.0 * (b.cpu_time_s / a.cpu_time_s - 1.0),
         "cpu_time_s": a.cpu_time_s,
         "cpu_time_recording_s": b.cpu_time_s,
