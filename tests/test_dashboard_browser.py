@@ -14,12 +14,13 @@ import numpy as np
 import pytest
 
 from aersom_twin.dashboard.browser import CHROMIUM, ServeProcess, chromium_page
+from aersom_twin.dashboard.twin_setup import LiveSetup
 
 pytestmark = pytest.mark.skipif(shutil.which(CHROMIUM) is None, reason="Debian chromium not installed")
 pytest.importorskip("playwright.sync_api")
 
 
-def canvas_pixels(png: bytes, gui_width_px: int = 360) -> np.ndarray:
+def canvas_pixels(png: bytes, gui_width_px: int = 350) -> np.ndarray:
     """The screenshot's 3D-canvas part (left of the GUI panel) as (H, W, 3) uint8."""
     from PIL import Image
 
@@ -44,9 +45,8 @@ phases:
   - {type: rotate, eta_deg: 10, timeout_s: 5}
 """
 
-# The default camera looks at this point (twin_setup.LiveSetup): a patch through it lies under
-# the canvas centre.
-CAMERA_LOOK_AT = (0.5, 0.0, 1.25)
+# The default camera looks at this point: a patch through it lies under the canvas centre.
+CAMERA_LOOK_AT = LiveSetup(default_scene=False).camera_look_at
 
 
 def patch_xyz(center, n: int = 45, size_m: float = 0.5) -> str:
@@ -75,7 +75,7 @@ def served(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def page(served):
-    with chromium_page(served.url, width=1000, height=640) as pg:
+    with chromium_page(served.url, width=820, height=560) as pg:
         pg.get_by_text("Sim time").first.wait_for(timeout=60_000)
         yield pg
 
@@ -112,6 +112,18 @@ def test_scene_shows_the_robot(page):
     # the default scene has the sample cloud loaded
     page.get_by_role("tab", name="Perception").click()
     wait_text(page, "blade_d435i.ply", 20)
+
+
+def test_a_second_tab_sees_the_same_twin_and_closing_it_stops_nothing(page, served):
+    second = page.context.new_page()
+    second.goto(served.url)
+    second.get_by_text("Sim time").first.wait_for(timeout=60_000)
+    time.sleep(1.0)
+    t1, t2 = sim_time(page), sim_time(second)
+    assert abs(t1 - t2) < 1.5  # one shared twin (each tab's status refreshes at 4 Hz)
+    second.close()
+    time.sleep(1.0)
+    assert sim_time(page) > t1
 
 
 def test_mission_launched_from_the_gui_completes_and_is_recorded(page, served):

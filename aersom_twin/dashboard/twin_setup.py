@@ -62,8 +62,9 @@ class LiveSetup:
         self.scene_objects = _blade_scene() if default_scene else ()
         self._scene_mesh = blade_mesh_I() if default_scene else None
         self.hover_p_IB = HOVER_P_IB.copy()
-        self.camera_position = (-0.35, -1.75, 1.85)
-        self.camera_look_at = (0.5, 0.0, 1.25)
+        # the GUI panel covers the right of the window: aim right of the scene's middle
+        self.camera_position = (-0.15, -1.95, 1.9)
+        self.camera_look_at = (0.7, 0.0, 1.25)
 
     def scene_mesh_I(self) -> tuple[np.ndarray, np.ndarray] | None:
         """The task objects as one mesh in I (what the synthetic camera sees), or None."""
