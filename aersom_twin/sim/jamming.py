@@ -58,6 +58,17 @@ class StiffeningLayer:
         self.rest_x = np.zeros(self.n_seg)
         self.rest_y = np.zeros(self.n_seg)
         self.rest_a = np.zeros(self.n_seg)
+        # (bend_x, bend_y, axial) triples at consecutive joints / qpos addresses: the x and y hinges
+        # of all segments as one (n, 2) view, so the per-step refresh is a handful of array ops
+        n = self.n_seg
+        self._xy = None
+        sl = (self.jnt_x, self.jnt_y, self.jnt_a, self.qadr_x, self.qadr_y, self.qadr_a)
+        if n > 1 and all(isinstance(v, slice) and v.step == 3 for v in sl) and \
+                self.jnt_y.start == self.jnt_x.start + 1 and self.jnt_a.start == self.jnt_x.start + 2 and \
+                self.qadr_y.start == self.qadr_x.start + 1 and self.qadr_a.start == self.qadr_x.start + 2:
+            self._xy = (self.qadr_x.start, self.jnt_x.start)
+            j0 = self.jnt_x.start
+            self._stiff_xy = model.jnt_stiffness[j0:j0 + 3 * n].reshape(n, 3)[:, :2]
         self.jammed = False
         self._apply_rest()
         self._apply_gains()
@@ -93,6 +104,7 @@ class StiffeningLayer:
         m.qpos_spring[self.qadr_x] = self.rest_x
         m.qpos_spring[self.qadr_y] = self.rest_y
         m.qpos_spring[self.qadr_a] = self.rest_a
+        self._rest_xy = np.column_stack([self.rest_x, self.rest_y])
 
     def _apply_gains(self) -> None:
         s = self.stiffness
@@ -104,13 +116,25 @@ class StiffeningLayer:
         m.dof_damping[self.dadr_x] = s.bend_damping_Nms_rad
         m.dof_damping[self.dadr_y] = s.bend_damping_Nms_rad
         m.dof_damping[self.dadr_a] = s.axial_damping_Ns_m
+        self._k_xy = np.array([self._kx, self._ky])
+        self._qc = s.hardening_rad
 
     def update(self, qpos: np.ndarray) -> None:
         """Secant hardening from the current deflection (call every physics step)."""
-        qc = self.stiffness.hardening_rad
+        qc = self._qc
         if not math.isfinite(qc):
             return
         m = self.model
+        if qc > 0 and self._xy is not None and qpos.ndim == 1 and qpos.flags.c_contiguous:
+            # same arithmetic as below on the (n, 2) views of the x and y hinges
+            q0 = self._xy[0]
+            t = qpos[q0:q0 + 3 * self.n_seg].reshape(self.n_seg, 3)[:, :2] - self._rest_xy
+            t /= qc
+            t *= t
+            t += 1.0
+            t *= self._k_xy
+            self._stiff_xy[...] = t
+            return
         dx = (qpos[self.qadr_x] - self.rest_x) / qc
         dy = (qpos[self.qadr_y] - self.rest_y) / qc
         if qc > 0:  # hardening (chain-mail drawn taut)

@@ -16,20 +16,40 @@ from aersom_twin.params import PNEUMATICS, SOFT_ARM, PneumaticsParams, SoftArmPa
 
 
 class PlayOperators:
-    """A bank of backlash (play) operators of radii ``r`` (n,), vector input per channel."""
+    """A bank of backlash (play) operators of radii ``r`` (n,), vector input per channel.
+
+    The state is held as plain floats (``state`` gives it as a (channels, n) array): the plant
+    updates it every physics step through ``update_floats``, where numpy's per-call overhead on
+    3 x 4 arrays would cost more than the arithmetic."""
 
     def __init__(self, radii: np.ndarray, channels: int) -> None:
         self.r = np.asarray(radii, float)
-        self.state = np.zeros((channels, len(self.r)))
+        self._r = [float(v) for v in self.r]
+        self._s = [[0.0] * len(self._r) for _ in range(channels)]
+
+    @property
+    def state(self) -> np.ndarray:
+        return np.array(self._s, float).reshape(len(self._s), len(self._r))
+
+    @state.setter
+    def state(self, value: np.ndarray) -> None:
+        self._s = np.broadcast_to(np.asarray(value, float), (len(self._s), len(self._r))).tolist()
 
     def reset(self, x0: np.ndarray) -> None:
-        self.state[:] = np.asarray(x0, float)[:, None]
+        self._s = [[float(x)] * len(self._r) for x in np.asarray(x0, float)]
 
     def update(self, x: np.ndarray) -> np.ndarray:
         """Input (channels,) -> outputs (channels, n)."""
         x = np.asarray(x, float)[:, None]
-        self.state = np.minimum(np.maximum(self.state, x - self.r), x + self.r)
-        return self.state
+        st = np.minimum(np.maximum(self.state, x - self.r), x + self.r)
+        self._s = st.tolist()
+        return st
+
+    def update_floats(self, xs) -> list[list[float]]:
+        """``update`` on plain floats (same arithmetic): inputs (channels floats) -> rows."""
+        rr = self._r
+        self._s = s = [[min(max(v, x - r), x + r) for v, r in zip(row, rr)] for row, x in zip(self._s, xs)]
+        return s
 
 
 class BellowsHysteresis:
@@ -41,6 +61,7 @@ class BellowsHysteresis:
         self.p = params
         self.play = PlayOperators(np.asarray(params.hyst_play_radii_kpa), channels)
         self.w = np.asarray(params.hyst_play_weights, float)
+        self._w = [float(v) for v in self.w]
         self.scale = abs(params.pump_vacuum_kpa)
 
     def reset(self, p_kpa: np.ndarray) -> None:
@@ -50,6 +71,23 @@ class BellowsHysteresis:
         p = np.asarray(p_kpa, float)
         y = self.p.hyst_linear * p - self.p.hyst_quadratic * p * p / self.scale + self.play.update(p) @ self.w
         return np.minimum(y, 0.0)
+
+    def update_floats(self, ps) -> list[float]:
+        """``update`` on plain floats (channels,) -> list; the weighted sum in the order numpy's
+        small matmul uses (even terms + odd terms), so both paths agree to the bit here."""
+        lin, quad, sc = self.p.hyst_linear, self.p.hyst_quadratic, self.scale
+        w = self._w
+        out = []
+        for p, row in zip(ps, self.play.update_floats(ps)):
+            ev = 0.0
+            od = 0.0
+            for i in range(0, len(w), 2):
+                ev = ev + row[i] * w[i] if i else row[i] * w[i]
+            for i in range(1, len(w), 2):
+                od = od + row[i] * w[i] if i > 1 else row[i] * w[i]
+            y = lin * p - quad * p * p / sc + (ev + od)
+            out.append(y if y < 0.0 else 0.0)
+        return out
 
 
 class PneumaticsPlant:
@@ -70,9 +108,12 @@ class PneumaticsPlant:
 
     def reset(self) -> None:
         self._decay_dt = -1.0
-        self.p_chamber_kpa = np.zeros(3)
+        self.p_chamber_kpa = self._p_arr = np.zeros(3)
         self.p_layer_kpa = 0.0
         self.valve_on = np.zeros(3, bool)
+        self._von = (False, False, False)
+        self._on_until = [0.0, 0.0, 0.0]
+        self._p = [0.0, 0.0, 0.0]
         self.layer_valve_on = False
         self.duty = np.zeros(3)
         self._pwm_phase_s = 0.0
@@ -98,7 +139,12 @@ class PneumaticsPlant:
         period = 1.0 / self.arm.valve_pwm_hz
         if self._pwm_phase_s <= 1e-12:
             self.duty = self._duty(np.asarray(p_cmd_kpa, float), np.asarray(p_meas_kpa, float))
-        self.valve_on = self._pwm_phase_s < self.duty * period - 1e-12
+            self._on_until = (self.duty * period - 1e-12).tolist()
+        ph = self._pwm_phase_s
+        von = tuple(ph < u for u in self._on_until)
+        if von != self._von:
+            self._von = von
+            self.valve_on = np.array(von, bool)
         self._pwm_phase_s += dt_s
         if self._pwm_phase_s >= period - 1e-12:
             self._pwm_phase_s = 0.0
@@ -108,14 +154,22 @@ class PneumaticsPlant:
             self._a_off = math.exp(-dt_s / pp.vent_time_constant_s)
             self._a_lon = math.exp(-dt_s / pp.layer_evacuate_time_constant_s)
             self._a_loff = math.exp(-dt_s / pp.layer_vent_time_constant_s)
-        target = np.where(self.valve_on, pp.pump_vacuum_kpa, 0.0)
-        a = np.where(self.valve_on, self._a_on, self._a_off)
-        p = target + (self.p_chamber_kpa - target) * a
-        self.p_chamber_kpa = np.minimum(np.maximum(p, self.arm.pressure_min_kpa), self.arm.pressure_max_kpa)
+        # plain-float per-channel arithmetic (same operations as the array form)
+        pump, a_on, a_off = pp.pump_vacuum_kpa, self._a_on, self._a_off
+        lo, hi = self.arm.pressure_min_kpa, self.arm.pressure_max_kpa
+        if self.p_chamber_kpa is not self._p_arr:  # set from outside: take it over
+            self._p = [float(v) for v in self.p_chamber_kpa]
+        ps = []
+        for on, p in zip(von, self._p):
+            target = pump if on else 0.0
+            p = target + (p - target) * (a_on if on else a_off)
+            ps.append(min(max(p, lo), hi))
+        self._p = ps
+        self.p_chamber_kpa = self._p_arr = np.array(ps)
         self.layer_valve_on = bool(jam)
         lt = pp.pump_vacuum_kpa if jam else 0.0
         self.p_layer_kpa = lt + (self.p_layer_kpa - lt) * (self._a_lon if jam else self._a_loff)
-        self.effective_kpa = self.hysteresis.update(self.p_chamber_kpa)
+        self.effective_kpa = np.array(self.hysteresis.update_floats(ps))
         return self.effective_kpa
 
     def set_layer_pressure(self, p_kpa: float) -> None:

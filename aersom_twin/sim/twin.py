@@ -133,6 +133,17 @@ class Twin:
         self._eq_stand = m.equality("test_stand").id
         ee_root = m.body("ee_mount").id
         self._ee_bodies = {b for b in range(m.nbody) if self._is_descendant(b, ee_root)}
+        # hot-path caches: views into MjData (stable for its lifetime) and constants
+        d = self.data
+        # (contiguous actuators: slices give views; otherwise write through a scratch array)
+        self._ctrl_rotor = d.ctrl[self._act_rotor] if isinstance(self._act_rotor, slice) else None
+        self._ctrl_chamber = d.ctrl[self._act_chamber] if self.soft and isinstance(self._act_chamber, slice) else None
+        self._rotor_tmp = np.zeros(6)
+        self._w_lo, self._w_hi = vp.rotor_speed_min_rad_s, vp.rotor_speed_max_rad_s
+        self._wcmd_src = None
+        self._wcmd = np.zeros(6)
+        self._body_ids: dict[str, int] = {}
+        self._warn_badqacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]
         self.reset(0)
 
     # ------------------------------------------------------------------ setup
@@ -223,6 +234,7 @@ class Twin:
         if not math.isfinite(cmd.eta_target_rad):
             raise ValueError("eta_target_rad must be finite")
         self.command = cmd
+        self._wcmd_src = None
 
     def set_flight_reference(self, reference: FlightReference) -> None:
         self.flight_reference = reference
@@ -305,7 +317,13 @@ class Twin:
 
     def _apply_controls(self) -> None:
         d = self.data
-        d.ctrl[self._act_rotor] = self._cF * self.omega**2
+        t = self._rotor_tmp
+        np.multiply(self.omega, self.omega, out=t)
+        t *= self._cF
+        if self._ctrl_rotor is not None:
+            self._ctrl_rotor[:] = t
+        else:
+            d.ctrl[self._act_rotor] = t
         if self._act_grip is not None:
             d.ctrl[self._act_grip] = min(max(float(self.command.gripper_opening_m), 0.0), self._grip_max) / 2
         if self._act_spindle is not None:
@@ -317,8 +335,13 @@ class Twin:
             d.xfrc_applied[:] = 0.0
             self._ext_wrench_B = np.zeros(6)
             self._xfrc_dirty = False
-        if not self._disturbances and not self._tip_force_on:
-            return
+        if not self._tip_force_on:
+            t = d.time
+            for dist in self._disturbances:
+                if not (t < dist.start_s or t > dist.start_s + dist.duration_s):
+                    break
+            else:  # nothing acts now
+                return
         self._xfrc_dirty = True
         if self._tip_force_on:
             b = int(self.model.site_bodyid[self._site_tip])
@@ -333,7 +356,9 @@ class Twin:
             if ramp > 0:
                 s = min(1.0, (t - dist.start_s) / ramp, (dist.start_s + dist.duration_s - t) / ramp)
             F = s * np.asarray(dist.force_I_n, float)
-            b = self.model.body(dist.body).id
+            b = self._body_ids.get(dist.body)
+            if b is None:
+                b = self._body_ids[dist.body] = self.model.body(dist.body).id
             R = d.xmat[b].reshape(3, 3)
             p_I = d.xpos[b] + R @ np.asarray(dist.point_B_m, float)
             d.xfrc_applied[b, :3] += F
@@ -353,6 +378,7 @@ class Twin:
             if cmd.shape != (6,) or not np.all(np.isfinite(cmd)):
                 raise SimulationError(f"flight loop returned invalid rotor speeds {cmd!r}")
             self.command = replace(self.command, rotor_speed_cmd_rad_s=cmd)
+            self._wcmd_src = None  # a controller may hand back the same (refilled) array
         if self.arm is not None and t + eps >= self._next_arm:
             self._next_arm += 1.0 / getattr(self.arm, "rate_hz", self.config.arm_rate_hz)
             pc = np.asarray(self.arm.update(self.sensors(), self.arm_target_S0_m), float)
@@ -410,10 +436,21 @@ class Twin:
             elif self.layer.jammed and self.pneu.p_layer_kpa >= pp.jam_off_kpa:
                 self.layer.set_jammed(False, d.qpos)
             self.layer.update(d.qpos)
-            d.ctrl[self._act_chamber] = eff * self._force_per_kpa
-        # first-order motor lag with speed limits (vehicle.motor_step, factor cached)
-        w_cmd = np.minimum(np.maximum(cmd.rotor_speed_cmd_rad_s, self._vp.rotor_speed_min_rad_s), self._vp.rotor_speed_max_rad_s)
-        self.omega = w_cmd + (self.omega - w_cmd) * self._motor_a
+            if self._ctrl_chamber is not None:
+                np.multiply(eff, self._force_per_kpa, out=self._ctrl_chamber)
+            else:
+                d.ctrl[self._act_chamber] = eff * self._force_per_kpa
+        # first-order motor lag with speed limits (vehicle.motor_step, factor cached); the clipped
+        # command is kept until the command array changes, omega is updated in place
+        src = cmd.rotor_speed_cmd_rad_s
+        if src is not self._wcmd_src:
+            self._wcmd_src = src
+            self._wcmd = np.minimum(np.maximum(src, self._w_lo), self._w_hi)
+        w_cmd = self._wcmd
+        om = self.omega
+        np.subtract(om, w_cmd, out=om)
+        om *= self._motor_a
+        om += w_cmd
         d.ctrl[self._act_servo] = self.servo.torque(cmd.eta_target_rad, float(d.qpos[self._qadr_rot]), float(d.qvel[self._dadr_rot]), dt)
         self._apply_controls()
         self._apply_disturbances()
@@ -425,8 +462,8 @@ class Twin:
 
     def _check(self) -> None:
         d = self.data
-        bad = int(d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number)
-        if bad > self._warn0 or not np.all(np.isfinite(d.qpos)):
+        bad = int(self._warn_badqacc.number)
+        if bad > self._warn0 or not math.isfinite(float(np.sum(d.qpos))):
             self._warn0 = bad
             raise SimulationError(f"MuJoCo instability at t = {d.time:.4f} s (bad qacc / NaN)")
 
