@@ -248,6 +248,7 @@ class RecordingsPanel:
         scene = self.dash.scene
         scene.paused = True
         scene.build_from(meshes)
+        self._live_markers(False)
         self.timeline.max = max(round(rec.duration_s, 2), 0.01)
         self.timeline.value = 0.0
         self.timeline.disabled = False
@@ -286,6 +287,16 @@ class RecordingsPanel:
         scene = self.dash.scene
         scene.build(self.dash.live.twin)
         scene.paused = False
+        self._live_markers(True)
+
+    def _live_markers(self, visible: bool) -> None:
+        """The live twin's gizmo and reference marker mean nothing in a replay."""
+        manual = self.dash.panels.get("Manual")
+        if manual is not None:
+            manual.gizmo.visible = visible
+        marker = getattr(self.dash.scene, "_target_handle", None)
+        if marker is not None:
+            marker.visible = visible
 
     def _play_loop(self) -> None:
         period = 1.0 / 30.0

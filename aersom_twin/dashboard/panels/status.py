@@ -67,7 +67,8 @@ class StatusPanel:
         b = snap.battery
         rtf = "–" if math.isnan(snap.rtf) else f"{snap.rtf:.3f}"
         lines = [
-            f"**Sim time** {snap.t_s:8.2f} s &nbsp; **RTF** {rtf} &nbsp; **scene** {self.scene_hz:.0f} Hz",
+            f"**Sim time** {snap.t_s:8.2f} s &nbsp; **RTF** {rtf} &nbsp; **scene** "
+            + ("replay" if self.dash.scene.paused else f"{self.scene_hz:.0f} Hz"),
             f"**Battery** {b.voltage_v:.2f} V ({100 * b.charge_fraction:.0f} %), "
             f"**endurance** {_fmt_duration(b.endurance_s)} at {b.power_w:.0f} W",
             f"**Mode** {snap.driver} &nbsp; {self.recording_text()}",
