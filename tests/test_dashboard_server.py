@@ -150,6 +150,13 @@ def test_one_mission_at_a_time_recorded_and_replayable(dash):
     with pytest.raises(UserError, match="still running"):
         missions.launch_selected()
     assert dash.live.driver.name.startswith("mission") or missions.runner.finished
+    # pause freezes the mission's world; resume continues it
+    missions.toggle_pause()
+    t_paused = missions.runner.t_s
+    time.sleep(0.5)
+    assert missions.runner.t_s == t_paused and missions.runner.status == "paused"
+    missions.toggle_pause()
+    assert missions.runner.status == "running"
     # last_result is set by the sim thread once the runner has finished (and its recording closed)
     _wait(lambda: missions.last_result is not None, 30.0, "the mission to end")
     res = missions.last_result

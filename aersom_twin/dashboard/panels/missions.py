@@ -161,13 +161,7 @@ class MissionPanel:
         @self.pause_btn.on_click
         @guarded("Pause mission")
         def _(event) -> None:
-            with dash.control:
-                if not self.busy:
-                    return
-                if self.runner.status == "paused":
-                    self.runner.resume()
-                else:
-                    self.runner.pause()
+            self.toggle_pause()
 
         @self.abort_btn.on_click
         @guarded("Abort mission")
@@ -175,6 +169,15 @@ class MissionPanel:
             with dash.control:
                 if self.busy:
                     self.runner.abort("aborted from the dashboard")
+
+    def toggle_pause(self) -> None:
+        with self.dash.control:
+            if not self.busy:
+                return
+            if self.runner.status == "paused":
+                self.runner.resume()
+            else:
+                self.runner.pause()
 
     def launch_selected(self, *, client=None) -> None:
         """Launch the file chosen in the dropdown, validated again as it is on disk now."""

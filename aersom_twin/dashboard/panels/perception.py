@@ -66,7 +66,6 @@ class PerceptionPanel:
         self._fit_thread: threading.Thread | None = None
         self.fit_count = 0
         gui = dash.server.gui
-        scene = dash.server.scene
         self.info = gui.add_markdown("No point cloud loaded.")
         limit_mb = self.cfg.max_upload_bytes / 2**20
         self.upload = gui.add_upload_button(
@@ -102,7 +101,6 @@ class PerceptionPanel:
         self.surface_handle = None
         self.normals_handle = None
         self._wire()
-        del scene
 
     # ---- wiring -----------------------------------------------------------------------------
     def _wire(self) -> None:
