@@ -42,6 +42,13 @@ from aersom_twin.vehicle import Allocation
 ENCODER_TICKS_PER_REV = 4096  # Dynamixel XH540 absolute encoder
 
 
+def _cross(a, b) -> np.ndarray:
+    """a x b of 3-vectors (numpy's cross costs ~10 us on these; same arithmetic)."""
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return np.array((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0))
+
+
 class SimulationError(RuntimeError):
     """MuJoCo reported an instability (NaN/Inf or a solver warning)."""
 
@@ -205,6 +212,8 @@ class Twin:
         self._next_pressure = 0.0
         self._mocap_queue: deque = deque()
         self._mocap_avail: list = []
+        self._sensors_cache = None
+        self._encoder_res = 2 * math.pi / ENCODER_TICKS_PER_REV / cfg.model.manipulator.gear_ratio
         self._pressure_meas = np.zeros(3)
         self._tip_meas = np.array([0.0, 0.0, cfg.model.soft_arm.length_m])
         self._warn0 = 0
@@ -346,7 +355,7 @@ class Twin:
         if self._tip_force_on:
             b = int(self.model.site_bodyid[self._site_tip])
             d.xfrc_applied[b, :3] += self._tip_force_I
-            d.xfrc_applied[b, 3:] += np.cross(d.site_xpos[self._site_tip] - d.xipos[b], self._tip_force_I)
+            d.xfrc_applied[b, 3:] += _cross(d.site_xpos[self._site_tip] - d.xipos[b], self._tip_force_I)
         t = d.time
         for dist in self._disturbances:
             if t < dist.start_s or t > dist.start_s + dist.duration_s:
@@ -362,12 +371,14 @@ class Twin:
             R = d.xmat[b].reshape(3, 3)
             p_I = d.xpos[b] + R @ np.asarray(dist.point_B_m, float)
             d.xfrc_applied[b, :3] += F
-            d.xfrc_applied[b, 3:] += np.cross(p_I - d.xipos[b], F)
+            d.xfrc_applied[b, 3:] += _cross(p_I - d.xipos[b], F)
             if b == self._id_vehicle or self._is_descendant(b, self._id_vehicle):
                 Rv = d.xmat[self._id_vehicle].reshape(3, 3)
                 r_B = Rv.T @ (p_I - d.xpos[self._id_vehicle])
                 F_B = Rv.T @ F
-                self._ext_wrench_B += np.concatenate([F_B, np.cross(r_B, F_B)])
+                ew = self._ext_wrench_B
+                ew[:3] += F_B
+                ew[3:] += _cross(r_B, F_B)
 
     def _run_loops(self) -> None:
         t = self.data.time
@@ -549,25 +560,33 @@ class Twin:
         d = self.data
         self._release_mocap()
         avail = self._mocap_avail
-        t1, p1, R1, tip = avail[-1]
-        if len(avail) >= 2 and avail[-1][0] > avail[-2][0]:
-            t0, p0, R0, _ = avail[-2]
-            h = t1 - t0
-            v = (p1 - p0) / h
-            dR = R0.T @ R1
-            # log map of the small relative rotation, body frame
-            ang = math.acos(max(-1.0, min(1.0, (np.trace(dR) - 1) / 2)))
-            w = np.array([dR[2, 1] - dR[1, 2], dR[0, 2] - dR[2, 0], dR[1, 0] - dR[0, 1]])
-            omega = w * (0.5 if ang < 1e-9 else ang / (2 * math.sin(ang))) / h
+        last = avail[-1]
+        prev = avail[-2] if len(avail) >= 2 else None
+        t1, p1, R1, tip = last
+        c = self._sensors_cache
+        if c is not None and c[0] is last and c[1] is prev:
+            # same mocap samples as the last call: the derived twist and chamber lengths are too
+            v, omega, lengths = c[2].copy(), c[3].copy(), c[4].copy()
         else:
-            v, omega = np.zeros(3), np.zeros(3)
+            if prev is not None and last[0] > prev[0]:
+                t0, p0, R0, _ = prev
+                h = t1 - t0
+                v = (p1 - p0) / h
+                dR = R0.T @ R1
+                # log map of the small relative rotation, body frame
+                ang = math.acos(max(-1.0, min(1.0, (np.trace(dR) - 1) / 2)))
+                w = np.array([dR[2, 1] - dR[1, 2], dR[0, 2] - dR[2, 0], dR[1, 0] - dR[0, 1]])
+                omega = w * (0.5 if ang < 1e-9 else ang / (2 * math.sin(ang))) / h
+            else:
+                v, omega = np.zeros(3), np.zeros(3)
+            try:
+                lengths = inverse_kinematics(tip, self.config.model.soft_arm)
+            except ValueError:
+                lengths = np.full(3, self.config.model.soft_arm.length_m)
+            self._sensors_cache = (last, prev, v.copy(), omega.copy(), lengths.copy())
         eta = float(d.qpos[self._qadr_rot])
-        res = 2 * math.pi / ENCODER_TICKS_PER_REV / self.config.model.manipulator.gear_ratio
+        res = self._encoder_res
         eta_meas = round(eta / res) * res
-        try:
-            lengths = inverse_kinematics(tip, self.config.model.soft_arm)
-        except ValueError:
-            lengths = np.full(3, self.config.model.soft_arm.length_m)
         return Sensors(
             t_s=float(d.time),
             mocap=VehiclePose(p_IB=p1.copy(), R_IB=R1.copy(), v_IB=v, omega_B=omega),
