@@ -3,7 +3,7 @@
 - ``realtime_factor``: sim time advanced / wall time over ``--seconds`` (default 60), sim time
   read from the Status panel in the browser at both ends;
 - ``server_cpu_percent_one_core``: CPU time of the ``serve`` process (all its threads) over the
-  same window, in % of one core;
+  same window, in % of one core; ``server_cpu_s_per_sim_s`` the same per simulated second;
 - ``scene_hz``: the pose-stream rate the server reports during the window (median of readings);
 - ``click_latency_ms``: clicks on the drawn blade surface (the default scene's fitted sample
   cloud) from the browser; each latency is the server's time from receiving the click ray to
@@ -103,6 +103,9 @@ def main() -> int:
             out["window_s"] = w1 - w0
             out["realtime_factor"] = (sim1 - sim0) / (w1 - w0)
             out["server_cpu_percent_one_core"] = 100.0 * (c1 - c0) / (w1 - w0)
+            # The work is proportional to sim time: on a machine too loaded to hold real time this
+            # is what real time would cost (CPU-seconds per simulated second = cores at RTF 1).
+            out["server_cpu_s_per_sim_s"] = (c1 - c0) / max(sim1 - sim0, 1e-9)
             hz.sort()
             out["scene_hz_median"] = hz[len(hz) // 2]
             out["scene_hz_min"] = hz[0]
