@@ -151,6 +151,8 @@ class Twin:
         self._wcmd = np.zeros(6)
         self._body_ids: dict[str, int] = {}
         self._warn_badqacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]
+        self._qpos, self._qvel, self._ctrl = d.qpos, d.qvel, d.ctrl
+        self._jam_on_kpa, self._jam_off_kpa = config.pneumatics.jam_on_kpa, config.pneumatics.jam_off_kpa
         self.reset(0)
 
     # ------------------------------------------------------------------ setup
@@ -219,6 +221,7 @@ class Twin:
         self._warn0 = 0
         self._nstep = 0
         self.set_on_stand(cfg.on_stand if on_stand is None else bool(on_stand))
+        self._ctrl_cmd = None
         self._apply_controls()
         mujoco.mj_forward(m, d)
         self._sample_mocap(force=True)
@@ -333,10 +336,14 @@ class Twin:
             self._ctrl_rotor[:] = t
         else:
             d.ctrl[self._act_rotor] = t
+        cmd = self.command
+        if cmd is self._ctrl_cmd:
+            return
+        self._ctrl_cmd = cmd
         if self._act_grip is not None:
-            d.ctrl[self._act_grip] = min(max(float(self.command.gripper_opening_m), 0.0), self._grip_max) / 2
+            d.ctrl[self._act_grip] = min(max(float(cmd.gripper_opening_m), 0.0), self._grip_max) / 2
         if self._act_spindle is not None:
-            d.ctrl[self._act_spindle] = self.command.spindle_speed_rad_s
+            d.ctrl[self._act_spindle] = cmd.spindle_speed_rad_s
 
     def _apply_disturbances(self) -> None:
         d = self.data
@@ -431,22 +438,28 @@ class Twin:
         self._pressure_meas = sense_pressure(p, self._rng_pressure, self.config.model.soft_arm) if self.config.sensor_noise else p.copy()
 
     def _physics_step(self) -> None:
-        m, d = self.model, self.data
-        self._run_loops()
+        # the hot loop (1 kHz): cached MjData views and plain floats; same arithmetic as the
+        # plant models' array forms (see sim/pneumatics.py, sim/jamming.py)
+        d = self.data
+        qpos = self._qpos
+        t = d.time
+        if (self.flight is not None and t + 1e-9 >= self._next_flight) or (self.arm is not None and t + 1e-9 >= self._next_arm):
+            self._run_loops()
         cmd = self.command
         dt = self.dt
         # pressure sensor at the PWM rate (the valve driver's feedback and the arm's reading)
-        if d.time + 1e-9 >= self._next_pressure:
+        if t + 1e-9 >= self._next_pressure:
             self._sample_pressure()
             self._next_pressure += 1.0 / self.config.model.soft_arm.valve_pwm_hz
         eff = self.pneu.step(dt, cmd.chamber_pressure_cmd_kpa, self._pressure_meas, cmd.jam)
-        if self.layer is not None:
-            pp = self.config.pneumatics
-            if not self.layer.jammed and self.pneu.p_layer_kpa <= pp.jam_on_kpa:
-                self.layer.set_jammed(True, d.qpos, d.qfrc_bias)
-            elif self.layer.jammed and self.pneu.p_layer_kpa >= pp.jam_off_kpa:
-                self.layer.set_jammed(False, d.qpos)
-            self.layer.update(d.qpos)
+        layer = self.layer
+        if layer is not None:
+            pl = self.pneu.p_layer_kpa
+            if not layer.jammed and pl <= self._jam_on_kpa:
+                layer.set_jammed(True, qpos, d.qfrc_bias)
+            elif layer.jammed and pl >= self._jam_off_kpa:
+                layer.set_jammed(False, qpos)
+            layer.update(qpos)
             if self._ctrl_chamber is not None:
                 np.multiply(eff, self._force_per_kpa, out=self._ctrl_chamber)
             else:
@@ -462,11 +475,14 @@ class Twin:
         np.subtract(om, w_cmd, out=om)
         om *= self._motor_a
         om += w_cmd
-        d.ctrl[self._act_servo] = self.servo.torque(cmd.eta_target_rad, float(d.qpos[self._qadr_rot]), float(d.qvel[self._dadr_rot]), dt)
+        ctrl = self._ctrl
+        ctrl[self._act_servo] = self.servo.torque(cmd.eta_target_rad, float(qpos[self._qadr_rot]), float(self._qvel[self._dadr_rot]), dt)
         self._apply_controls()
-        self._apply_disturbances()
-        mujoco.mj_step(m, d)
-        self._sample_mocap()
+        if self._xfrc_dirty or self._tip_force_on or self._disturbances:
+            self._apply_disturbances()
+        mujoco.mj_step(self.model, d)
+        if d.time + 1e-9 >= self._next_mocap:
+            self._sample_mocap()
         self._nstep += 1
         if self._nstep % 10 == 0:
             self._check()
