@@ -1,6 +1,8 @@
-"""Dashboard pieces that need no browser: battery model, history buffer, real-time loop."""
+"""Dashboard pieces that need no browser or server: battery model, history buffer, config, contact-mission YAML."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -69,3 +71,23 @@ def test_serve_config_defaults_to_loopback_and_rejects_bad_port():
     assert ServeConfig().host == "127.0.0.1"
     with pytest.raises(ValueError, match="port"):
         ServeConfig(port=70000)
+
+
+def test_contact_mission_yaml_validates_with_blade_task_and_planned_angles(tmp_path):
+    from aersom_twin.dashboard import _perception as P
+    from aersom_twin.dashboard.panels.contacts import contact_mission_yaml
+    from aersom_twin.mission import load_mission_text
+
+    CT = P.get("ContactTarget")
+    targets = [CT(p_I=np.array([0.98, 0.01, 1.20]), n_I=np.array([-1.0, 0.0, 0.0]), uv=np.array([0.5, 0.5])),
+               CT(p_I=np.array([1.01, -0.40, 1.32]), n_I=np.array([-0.9057, 0.0044, 0.424]), uv=np.array([0.2, 0.7]))]
+    stl = Path(__file__).resolve().parents[1] / "web_assets" / "blade.stl"
+    text = contact_mission_yaml("picked", targets, start_m=(0.0, 0.0, 1.38), standoff_m=0.08, speed_m_s=0.04,
+                                force_n=1.0, hold_s=3.0, end_effector="camera_probe", cloud_file=None,
+                                blade_mesh=str(stl), eta_deg=[0.5, 25.1])
+    lm = load_mission_text(text, str(tmp_path / "picked.yaml"), tmp_path)
+    m = lm.mission
+    assert [ph.type for ph in m.phases] == ["hover"] + ["rotate", "approach", "hold_contact", "release"] * 2
+    assert m.scene.task is not None and m.scene.task.kind == "blade"
+    appr = m.phases[6]
+    assert np.allclose(appr.target.point_m, (1.01, -0.40, 1.32)) and m.phases[5].eta_deg == 25.1

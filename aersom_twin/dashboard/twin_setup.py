@@ -5,6 +5,7 @@ APIs the CLI uses (``sim.Twin``, ``control.flight``, ``control.arm``, ``sim.scen
 from __future__ import annotations
 
 import logging
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -65,6 +66,12 @@ class LiveSetup:
         # the GUI panel covers the right of the window: aim right of the scene's middle
         self.camera_position = (-0.15, -1.95, 1.9)
         self.camera_look_at = (0.7, 0.0, 1.25)
+
+    def blade_stl(self) -> Path | None:
+        """The shipped blade STL (perception assets, the same mesh as the live scene's) if the
+        default scene is loaded, for the ``scene.task`` of contact missions."""
+        stl = Path(__file__).resolve().parents[2] / "web_assets" / "blade.stl"
+        return stl if self.default_scene and stl.exists() else None
 
     def scene_mesh_I(self) -> tuple[np.ndarray, np.ndarray] | None:
         """The task objects as one mesh in I (what the synthetic camera sees), or None."""

@@ -4,13 +4,15 @@ Click the drawn surface to add a point: the browser sends the click ray and the 
 it against the surface (``perception.SurfacePicker``: BVH hit refined on the NURBS), so the
 point and its normal are exact; the server time from receiving the click to the drawn point is
 measured and shown. List / delete points, draw 20 random ones (seeded), and turn the selection
-into a contact mission (approach + hold per point) saved as YAML in the missions folder or
+into a contact mission (rotate to the planned angle, approach, hold, release per point, with the
+blade task object when the scene has it) saved as YAML in the missions folder or
 launched at once.
 """
 
 from __future__ import annotations
 
 import logging
+import os
 import re
 import threading
 import time
@@ -26,8 +28,10 @@ log = logging.getLogger("aersom_twin.dashboard")
 
 def contact_mission_yaml(name: str, targets: list, *, start_m, standoff_m: float, speed_m_s: float,
                          force_n: float, hold_s: float, end_effector: str, cloud_file: str | None,
-                         surface_file: str | None) -> str:
-    """Mission YAML (mission format) that approaches and holds each target in turn, then returns."""
+                         blade_mesh: str | None, eta_deg: list[float] | None = None) -> str:
+    """Mission YAML (mission format, as missions/blade_contact.yaml): per target, turn the rotary
+    joint to the planned angle, approach along the normal until the contact force, hold with a
+    2 cm push, release; ``blade_mesh`` puts the blade task object in the mission's twin."""
     lines = [
         f"mission: {name}",
         f"description: {len(targets)} contact point(s) picked on a fitted surface in the dashboard",
@@ -36,25 +40,30 @@ def contact_mission_yaml(name: str, targets: list, *, start_m, standoff_m: float
         "  mount: flying",
         f"  start: {{position_m: [{start_m[0]:.4f}, {start_m[1]:.4f}, {start_m[2]:.4f}]}}",
     ]
-    if cloud_file or surface_file:
+    if cloud_file or blade_mesh:
         lines.append("scene:")
         if cloud_file:
             lines.append(f"  cloud: {cloud_file}")
-        if surface_file:
-            lines.append(f"  surface: {surface_file}")
-    lines.append("phases:")
+        if blade_mesh:
+            lines.append(f"  task: {{kind: blade, mesh: {blade_mesh}}}")
+    lines += ["phases:", "  - {type: hover, name: settle, duration_s: 1.0}"]
     for k, t in enumerate(targets):
         p, n = np.asarray(t.p_I, float), np.asarray(t.n_I, float)
+        if eta_deg is not None:
+            lines.append(f"  - {{type: rotate, name: tool axis to contact {k + 1}, eta_deg: {eta_deg[k]:.1f}, "
+                         "tolerance_deg: 1.0, timeout_s: 8}")
         lines += [
-            f"  - type: approach",
-            f"    name: approach_{k + 1}",
+            "  - type: approach",
+            f"    name: approach contact {k + 1}",
             f"    target: {{point_m: [{p[0]:.5f}, {p[1]:.5f}, {p[2]:.5f}], normal: [{n[0]:.5f}, {n[1]:.5f}, {n[2]:.5f}]}}",
             f"    standoff_m: {standoff_m:g}",
             f"    speed_m_s: {speed_m_s:g}",
             f"    force_threshold_n: {force_n:g}",
-            f"  - {{type: hold_contact, name: hold_{k + 1}, duration_s: {hold_s:g}}}",
+            "    timeout_s: 20",
+            f"  - {{type: hold_contact, name: contact {k + 1}, duration_s: {hold_s:g}, push_m: 0.02, min_force_n: 0.2}}",
+            f"  - {{type: release, name: leave contact {k + 1}, retreat_m: 0.10, speed_m_s: 0.1}}",
         ]
-    lines.append("  - {type: return, name: return_home}")
+    lines += ["metrics:", "  - kind: blade_contact", "    max_normal_error_deg: 5.0"] if blade_mesh else []
     return "\n".join(lines) + "\n"
 
 
@@ -82,10 +91,10 @@ class ContactsPanel:
         with gui.add_folder("Contact mission", expand_by_default=True):
             self.m_name = gui.add_text("name", "contacts_blade")
             self.m_ee = gui.add_dropdown("end effector", ("camera_probe", "gripper", "bolt_installer"), initial_value="camera_probe")
-            self.m_standoff = gui.add_number("standoff (m)", 0.10, min=0.0, max=2.0, step=0.01)
-            self.m_speed = gui.add_number("approach speed (m/s)", 0.05, min=0.005, max=1.0, step=0.005)
+            self.m_standoff = gui.add_number("standoff (m)", 0.08, min=0.0, max=2.0, step=0.01)
+            self.m_speed = gui.add_number("approach speed (m/s)", 0.04, min=0.005, max=1.0, step=0.005)
             self.m_force = gui.add_number("contact force (N)", 1.0, min=0.1, max=100.0, step=0.1)
-            self.m_hold = gui.add_number("hold (s)", 1.0, min=0.1, max=60.0, step=0.1)
+            self.m_hold = gui.add_number("hold (s)", 3.0, min=0.1, max=60.0, step=0.1)
             self.save_btn = gui.add_button("Save mission YAML", icon="device-floppy")
             self.launch_btn = gui.add_button("Save and launch", icon="rocket", color="green")
             self.mission_text = gui.add_markdown("")
@@ -321,19 +330,26 @@ class ContactsPanel:
         folder.mkdir(parents=True, exist_ok=True)
         perception = self.dash.panels.get("Perception")
         st = perception.state
-        cloud_file = surface_file = None
-        if st.fit is not None:
-            surface_file = f"{name}_surface.json"
-            st.fit.surface.save(folder / surface_file)
+        cloud_file = None
         if st.cloud is not None:
             cloud_file = f"{name}_cloud.ply"
             P.get("save_ply")(st.cloud, folder / cloud_file)
+        blade = self.dash.setup.blade_stl()
+        blade_mesh = None
+        if blade is not None:
+            rel = os.path.relpath(blade, folder.resolve())
+            blade_mesh = rel if rel.count("..") <= 2 else str(blade)  # missions/ in the repo: ../web_assets/...
+        from aersom_twin.dashboard.ghost import plan
+        from aersom_twin.params import MANIPULATOR
+
+        lim = MANIPULATOR.angle_limit_deg
+        eta = [float(np.clip(np.degrees(plan(t, str(self.m_ee.value))[0].eta_d_rad), -lim, lim)) for t in targets]
         start = np.asarray(self.dash.live.snapshot.state.vehicle.p_IB, float)
         start[2] = max(start[2], 0.5)
         text = contact_mission_yaml(
             name, targets, start_m=start, standoff_m=float(self.m_standoff.value), speed_m_s=float(self.m_speed.value),
             force_n=float(self.m_force.value), hold_s=float(self.m_hold.value), end_effector=str(self.m_ee.value),
-            cloud_file=cloud_file, surface_file=surface_file,
+            cloud_file=cloud_file, blade_mesh=blade_mesh, eta_deg=eta,
         )
         path = folder / f"{name}.yaml"
         try:
@@ -341,7 +357,7 @@ class ContactsPanel:
         except MissionError as exc:
             raise UserError("the generated mission does not validate:\n" + "\n".join(exc.errors[:5])) from exc
         path.write_text(text)
-        self.mission_text.content = f"Saved `{path.name}`: {len(targets)} contact(s), {2 * len(targets) + 1} phases."
+        self.mission_text.content = f"Saved `{path.name}`: {len(targets)} contact(s), {4 * len(targets) + 1} phases."
         missions = self.dash.panels.get("Mission")
         if missions is not None:
             missions.rescan()
