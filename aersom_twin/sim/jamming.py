@@ -62,6 +62,7 @@ class StiffeningLayer:
         # of all segments as one (n, 2) view, so the per-step refresh is a handful of array ops
         n = self.n_seg
         self._xy = None
+        self._qv = None
         sl = (self.jnt_x, self.jnt_y, self.jnt_a, self.qadr_x, self.qadr_y, self.qadr_a)
         if n > 1 and all(isinstance(v, slice) and v.step == 3 for v in sl) and \
                 self.jnt_y.start == self.jnt_x.start + 1 and self.jnt_a.start == self.jnt_x.start + 2 and \
@@ -127,8 +128,11 @@ class StiffeningLayer:
         m = self.model
         if qc > 0 and self._xy is not None and qpos.ndim == 1 and qpos.flags.c_contiguous:
             # same arithmetic as below on the (n, 2) views of the x and y hinges
-            q0 = self._xy[0]
-            t = qpos[q0:q0 + 3 * self.n_seg].reshape(self.n_seg, 3)[:, :2] - self._rest_xy
+            qv = self._qv
+            if qv is None or qv[0] is not qpos:  # (n, 2) view of this qpos array, kept while it is passed
+                q0 = self._xy[0]
+                qv = self._qv = (qpos, qpos[q0:q0 + 3 * self.n_seg].reshape(self.n_seg, 3)[:, :2], np.empty((self.n_seg, 2)))
+            t = np.subtract(qv[1], self._rest_xy, out=qv[2])
             t /= qc
             t *= t
             t += 1.0

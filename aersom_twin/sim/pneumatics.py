@@ -77,16 +77,36 @@ class BellowsHysteresis:
         small matmul uses (even terms + odd terms), so both paths agree to the bit here."""
         lin, quad, sc = self.p.hyst_linear, self.p.hyst_quadratic, self.scale
         w = self._w
+        rr = self.play._r
+        n = len(rr)
         out = []
-        for p, row in zip(ps, self.play.update_floats(ps)):
-            ev = 0.0
-            od = 0.0
-            for i in range(0, len(w), 2):
-                ev = ev + row[i] * w[i] if i else row[i] * w[i]
-            for i in range(1, len(w), 2):
-                od = od + row[i] * w[i] if i > 1 else row[i] * w[i]
+        rows = []
+        for p, row in zip(ps, self.play._s):
+            new = []
+            ev = od = 0.0
+            for i in range(n):
+                r = rr[i]
+                v = row[i]
+                lo = p - r
+                if v < lo:  # max(v, p - r)
+                    v = lo
+                hi = p + r
+                if v > hi:  # min(., p + r)
+                    v = hi
+                new.append(v)
+                if i < 2:
+                    if i == 0:
+                        ev = v * w[0]
+                    else:
+                        od = v * w[1]
+                elif i % 2 == 0:
+                    ev = ev + v * w[i]
+                else:
+                    od = od + v * w[i]
+            rows.append(new)
             y = lin * p - quad * p * p / sc + (ev + od)
             out.append(y if y < 0.0 else 0.0)
+        self.play._s = rows
         return out
 
 
@@ -141,7 +161,8 @@ class PneumaticsPlant:
             self.duty = self._duty(np.asarray(p_cmd_kpa, float), np.asarray(p_meas_kpa, float))
             self._on_until = (self.duty * period - 1e-12).tolist()
         ph = self._pwm_phase_s
-        von = tuple(ph < u for u in self._on_until)
+        u0, u1, u2 = self._on_until
+        von = (ph < u0, ph < u1, ph < u2)
         if von != self._von:
             self._von = von
             self.valve_on = np.array(von, bool)
