@@ -250,12 +250,22 @@ class SimArmParams:
     # 23.9 mm, 0.12 -> 12.7 / 22.3 mm; q_j moves them < 0.1 mm; chosen 0.15 / -0.08). Damping and axial stiffness are assumed (silicone bellows are heavily damped; the
     # axial stiffness keeps the unpressurised chambers near 165 mm when one contracts, as the
     # kinematic model assumes).
+    # unjammed axial_N_m: calibrated to the kinematic model's chamber range (SoftArmParams
+    # l_min = 145 mm): three bellows at radius h are the arm's elastic element, so a segment's
+    # axial stiffness is ~2 k_bend / h^2 (~142 kN/m with the secant bend stiffness at the workspace
+    # bend). 150 kN/m gives: all three chambers at -60 kPa -> 145.0 mm (was 155 mm at 300 kN/m) and
+    # chamber 1 alone at -60 kPa -> 144.6 / 165.3 / 165.3 mm (was 147.9 / 168.6 / 168.6 mm).
+    # unjammed bend_damping_Nms_rad: calibrated to an assumed damping ratio zeta = 0.3 of the arm's
+    # first swing mode with its 120 g gripper (assumed: the chain-mail rings rub on each other and
+    # on the membrane, and the corrugated polyethylene bellows are lossy; soft bellows arms with a
+    # fabric/mail sleeve ring down with zeta ~0.2-0.4; 0.3 is the middle). Free swing after a 0.3 N
+    # tip push, arm up: 0.10 -> zeta 0.14 (2.3 Hz, each period 0.42 of the previous); 0.22 -> 0.30.
     none: LayerStiffness = LayerStiffness(
         bend_straight_Nm_rad=2.158, bend_in_plane_90_Nm_rad=3.164, bend_out_plane_90_Nm_rad=2.269, hardening_rad=math.inf,
         axial_N_m=300000.0, bend_damping_Nms_rad=0.05, axial_damping_Ns_m=5.0)
     unjammed: LayerStiffness = LayerStiffness(
         bend_straight_Nm_rad=7.062, bend_in_plane_90_Nm_rad=9.895, bend_out_plane_90_Nm_rad=16.48, hardening_rad=0.15,
-        axial_N_m=300000.0, bend_damping_Nms_rad=0.1, axial_damping_Ns_m=8.0)
+        axial_N_m=150000.0, bend_damping_Nms_rad=0.22, axial_damping_Ns_m=8.0)
     jammed: LayerStiffness = LayerStiffness(
         bend_straight_Nm_rad=27.23, bend_in_plane_90_Nm_rad=26.94, bend_out_plane_90_Nm_rad=36.47, hardening_rad=-0.08,
         axial_N_m=450000.0, bend_damping_Nms_rad=0.3, axial_damping_Ns_m=20.0)
