@@ -3,10 +3,12 @@
 The vehicle is on the test stand with the rotary mechanism fixed at -90 deg (arm pointing up) and
 the stiffening layer unjammed (the arm must move). Three tip targets in S0 (taught in: the
 settled tips under three open-loop pressure triples, so they are reachable) are tracked in
-sequence, ``SEGMENT_S`` each, by three controllers with the same k_i, k_d, anti-windup and derivative filter:
+sequence, ``SEGMENT_S`` each, by three controllers with the same k_i, k_d, anti-windup, derivative
+filter and reference shaping (each new target reaches the loop through the controller's smooth
+desired-length trajectory, not as a step; ``control.arm`` docstring):
 
 * ``rl_adaptive``: EUPI feedforward + PID with k_p of Eq.ArmControl.4 chosen by Sarsa;
-* ``pid_eupi``:    EUPI feedforward + PID with the fixed ``K_P_FIXED``;
+* ``pid_eupi``:    EUPI feedforward + PID with the fixed ``K_P_FIXED`` (same feedforward, same lead);
 * ``pid``:         PID with ``K_P_FIXED``, no feedforward.
 
 The EUPI models come from the isotonic test on the same twin (``experiments.hysteresis``). The
@@ -44,9 +46,11 @@ FINAL_WINDOW_S = 1.0
 TRAIN_TARGETS = 10
 TRAIN_SEGMENT_S = 3.0
 TRAIN_EPSILON = 0.1
-# assumed: the fixed k_p (kPa/mm) of both baselines: the best of a scan {0.1, 0.3, 0.6, 0.9} for
-# PID + EUPI on this bench (>= 0.9 the loop oscillates); plain PID gets the same value.
-K_P_FIXED = 0.1
+# assumed: the fixed k_p (kPa/mm) of both baselines: the better of {0.1, 0.3} for PID + EUPI on
+# this bench with the shaped reference and led feedforward (seed 0: RMS 14.61 / 14.64 mm, settling
+# 2.05 / 1.07 s; an earlier scan {0.1, 0.3, 0.6, 0.9} without them oscillated from 0.9); plain PID
+# gets the same value.
+K_P_FIXED = 0.3
 CONTROLLERS = ("rl_adaptive", "pid_eupi", "pid")
 
 

@@ -16,17 +16,32 @@ per sample) and k_d the per-sample error *difference* (kPa per mm); read in seco
 error low-passed by ``derivative_filter`` (the sensed length is noisy); anti-windup stops the
 sum when the command saturates in the error's direction. All three modes share these.
 
+Reference shaping (all three modes): the paper tracks target *points*; a new point is not fed to
+the loop as a step of l_d but through a critically damped second-order reference
+l_r'' = w^2 (l_d - l_r) - 2 w l_r' with w = 1 / ``reference_time_s`` (started at the measured
+lengths, so the first command is bumpless), and both the feedforward (the EUPI inverse of l_r,
+whose operator memory then sees a smooth input) and the PID act on l_r. assumed: 0.3 s, about
+the chambers' evacuation time constant (0.25 s, ``params.PNEUMATICS``), so the reference asks no
+faster shortening than the valves deliver and does not kick the arm's ~2 Hz swing mode with a
+pressure step (a step of the feedforward pressure did, and the integrator wound up on the swing).
+The feedforward inverts l_r + ``feedforward_lead_s`` l_r' (first-order lag compensation of the
+chamber pressure, a static model has none); the plain ``pid`` mode has no feedforward to lead.
+
 Modes (the ablation of fig_Exp2_1): ``rl_adaptive`` EUPI feedforward + PID with k_p from the
 Sarsa-selected action; ``pid_eupi`` EUPI feedforward + PID with the fixed ``k_p_fixed``; ``pid``
 PID with ``k_p_fixed`` and no feedforward. Only the k_p adaptation differs.
 
 Actions (designed; the paper gives none), [k_p0, lambda_1, lambda_2, lambda_3] with lambda_3 in
 mm: each is a gain curve rising from k_p0 near zero error to k_p0 + lambda_1 e^lambda_2 at large
-error, with the knee at |e| ~ lambda_3. A1 is the most aggressive (far from the target, S1/S7
-may use only it), A4 the gentlest (allowed only in S4, +-0.5 mm); A2/A3 in between, so the
-learned choice in S2..S6 trades approach speed against overshoot and noise. All four stay at
-<= 0.22 kPa/mm below 2 mm: on the twin's bench a fixed k_p of ~1 kPa/mm already limit-cycles
-(the unjammed arm swings at ~2 Hz, lightly damped, behind the valve and motion-capture lag).
+error, with the knee at |e| ~ lambda_3. With the shaped reference and the led feedforward moving
+the arm, the feedback only corrects the residual (feedforward model error, gravity, hysteresis
+left over: a few mm), so the curves are moderate: A1 (S1/S7 only, option in S2/S6) rises to
+0.40 kPa/mm at 5 mm and 0.54 at 10 mm; A2 0.26 at 2 mm, 0.40 at 5 mm; A3 0.14 at 0.5 mm, 0.27 at
+2 mm; A4, the gentlest (allowed only in S4, +-0.5 mm), 0.05-0.09 so the 0.3 mm tip-sensor noise
+is not fed back at full gain. The learned choice in S2..S6 trades approach speed against
+overshoot. An earlier, steeper set (A1 4.1 kPa/mm at 10 mm) made the arm overshoot by tens of
+mm after a target switch on the twin (the unjammed arm swings at ~2 Hz behind the valve and
+motion-capture lag; a fixed k_p of ~1 kPa/mm limit-cycles).
 Values in ``DEFAULT_ACTIONS``.
 
 numpy only (+ arm kinematics, params, interfaces).
@@ -49,10 +64,10 @@ MODES = ("rl_adaptive", "pid_eupi", "pid")
 
 # [k_p0 (kPa/mm), lambda_1 (kPa/mm), lambda_2 (-), lambda_3 (mm)]
 DEFAULT_ACTIONS: tuple[tuple[float, float, float, float], ...] = (
-    (0.1, 10.0, 0.1, 10.0),  # A1 aggressive: 0.17 kPa/mm at 2 mm, 1.5 at 5 mm, 4.1 at 10 mm
-    (0.1, 2.0, 0.1, 6.0),  # A2: 0.17 at 2 mm, 0.7 at 5 mm, 1.2 at 10 mm
-    (0.1, 0.5, 0.1, 3.0),  # A3 mild: 0.22 at 2 mm, 0.4 at 5 mm
-    (0.05, 0.2, 0.1, 1.0),  # A4 gentlest, for the +-0.5 mm band: 0.05 near zero
+    (0.1, 0.6, 0.1, 4.0),  # A1: 0.19 kPa/mm at 2 mm, 0.40 at 5 mm, 0.54 at 10 mm, 0.76 at infinity
+    (0.1, 0.4, 0.1, 2.0),  # A2: 0.26 at 2 mm, 0.40 at 5 mm, 0.46 at 10 mm
+    (0.1, 0.25, 0.1, 1.0),  # A3: 0.14 at 0.5 mm, 0.20 at 1 mm, 0.27 at 2 mm
+    (0.05, 0.1, 0.1, 0.5),  # A4 gentlest, for the +-0.5 mm band: 0.07 at 0.25 mm, 0.09 at 0.5 mm
 )
 
 
@@ -71,9 +86,10 @@ class ArmControllerConfig:
     rate_hz: float = ARM_CONTROL.rate_hz
     k_i: float = SOFT_ARM.k_i  # Table_Parameter
     k_d: float = SOFT_ARM.k_d  # Table_Parameter
-    # assumed: the fixed gain of the two ablation baselines (kPa/mm), the best of a scan on the
-    # twin's bench for PID + EUPI (the loop oscillates from ~0.9 kPa/mm); stated in the report.
-    k_p_fixed: float = 0.1
+    # assumed: the fixed gain of the two ablation baselines (kPa/mm), the better of {0.1, 0.3} for
+    # PID + EUPI on the twin's bench with the shaped reference (settling 2.05 s vs 1.07 s, seed 0;
+    # the loop oscillates from ~0.9 kPa/mm); stated in the report.
+    k_p_fixed: float = 0.3
     actions: tuple[tuple[float, float, float, float], ...] = DEFAULT_ACTIONS
     sarsa: SarsaConfig = field(default_factory=SarsaConfig)
     learning: bool = True
@@ -82,6 +98,12 @@ class ArmControllerConfig:
     # while the stiffening layer is jammed the arm holds its shape and the chamber lengths barely
     # follow the pressure: hold the last command (no integration, no learning) instead of winding up
     hold_when_jammed: bool = True
+    # the reference-shaping time (s) of a new target (module docstring); 0 feeds l_d as a step
+    reference_time_s: float = 0.3
+    # lead of the feedforward on the shaped reference (s): u_p = EUPI^-1(l_r + lead l_r').
+    # assumed: the chambers' evacuation time constant (0.25 s, the valve + tubing lag the EUPI
+    # static model does not contain), so the pressure arrives when the reference wants the length
+    feedforward_lead_s: float = 0.25
     arm: SoftArmParams = SOFT_ARM
 
     def __post_init__(self) -> None:
@@ -95,6 +117,10 @@ class ArmControllerConfig:
             raise ValueError("rate_hz, k_p_fixed must be > 0 and k_i, k_d >= 0")
         if not 0.0 < self.derivative_filter <= 1.0:
             raise ValueError("derivative_filter must be in (0, 1]")
+        if not (self.reference_time_s >= 0.0 and math.isfinite(self.reference_time_s)):
+            raise ValueError("reference_time_s must be finite and >= 0")
+        if not (self.feedforward_lead_s >= 0.0 and math.isfinite(self.feedforward_lead_s)):
+            raise ValueError("feedforward_lead_s must be finite and >= 0")
 
 
 class ArmController:
@@ -129,6 +155,8 @@ class ArmController:
         """Clear integrators, filters, feedforward memory and the Sarsa trace (keeps V)."""
         self._sum = np.zeros(3)
         self._ef = None
+        self._lr = None  # shaped reference lengths (3,) m and their rate (3,) m/s
+        self._vr = np.zeros(3)
         self._state = [None, None, None]
         self._action = [None, None, None]
         if self._ff is not None:
@@ -151,11 +179,28 @@ class ArmController:
         if self.config.hold_when_jammed and sensors.jammed and "u_kpa" in self.last:
             self._ef = None  # restart the derivative filter on release
             self._state = [None, None, None]
+            self._lr = None  # and the reference from the lengths found on release (bumpless)
             return np.array(self.last["u_kpa"], float)
-        return self.step_lengths(l_d, l)
+        l_r = self.reference_lengths_m(l_d, l)
+        return self.step_lengths(l_r, l, l_ff_m=l_r + self.config.feedforward_lead_s * self._vr)
 
-    def step_lengths(self, l_d_m: np.ndarray, l_m: np.ndarray) -> np.ndarray:
-        """The control law on desired and measured chamber lengths (3,) m -> pressures (3,) kPa."""
+    def reference_lengths_m(self, l_d_m: np.ndarray, l_m: np.ndarray) -> np.ndarray:
+        """One 1/rate step of the shaped reference (3,) m toward ``l_d_m`` (module docstring)."""
+        T = self.config.reference_time_s
+        if T <= 0.0:
+            return np.asarray(l_d_m, float)
+        if self._lr is None:
+            self._lr = np.asarray(l_m, float).copy()
+            self._vr = np.zeros(3)
+        w, dt = 1.0 / T, 1.0 / self.rate_hz
+        acc = w * w * (np.asarray(l_d_m, float) - self._lr) - 2.0 * w * self._vr
+        self._vr = self._vr + acc * dt  # semi-implicit Euler (w dt = 0.17 at 20 Hz: stable, no overshoot)
+        self._lr = self._lr + self._vr * dt
+        return self._lr.copy()
+
+    def step_lengths(self, l_d_m: np.ndarray, l_m: np.ndarray, l_ff_m: np.ndarray | None = None) -> np.ndarray:
+        """The control law on desired and measured chamber lengths (3,) m -> pressures (3,) kPa.
+        ``l_ff_m`` (3,) m the lengths the feedforward inverts (default ``l_d_m``)."""
         cfg = self.config
         e = (np.asarray(l_d_m, float) - np.asarray(l_m, float)) * 1000.0  # mm
         if self._ef is None:
@@ -175,7 +220,8 @@ class ArmController:
                 self._state[i], self._action[i] = s, a
                 kp[i] = proportional_gain(e[i], cfg.actions[a])
         if self._ff is not None:
-            u_p = np.array([m.inverse_step(float(ld)) for m, ld in zip(self._ff, l_d_m)])
+            l_ff = l_d_m if l_ff_m is None else l_ff_m
+            u_p = np.array([m.inverse_step(float(ld)) for m, ld in zip(self._ff, l_ff)])
         else:
             u_p = np.zeros(3)
         u_raw = u_p + kp * e + cfg.k_i * self._sum + cfg.k_d * de
@@ -183,5 +229,6 @@ class ArmController:
         # anti-windup: integrate unless saturated with the error pushing further out
         push_out = ((u_raw > self._p_hi) & (e > 0)) | ((u_raw < self._p_lo) & (e < 0))
         self._sum = np.where(push_out, self._sum, self._sum + e)
-        self.last = {"error_mm": e, "k_p": kp, "u_p_kpa": u_p, "u_kpa": u, "actions": list(self._action)}
+        self.last = {"error_mm": e, "k_p": kp, "u_p_kpa": u_p, "u_kpa": u, "actions": list(self._action),
+                     "l_ref_m": np.asarray(l_d_m, float).copy()}
         return u
