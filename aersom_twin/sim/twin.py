@@ -42,6 +42,22 @@ from aersom_twin.vehicle import Allocation
 ENCODER_TICKS_PER_REV = 4096  # Dynamixel XH540 absolute encoder
 
 
+def _quat_mat(q: np.ndarray) -> np.ndarray:
+    """``geometry.matrix_from_quat`` for the free joint's (4,) quaternion on plain floats (same
+    arithmetic, a third of the cost)."""
+    n = math.sqrt(q.dot(q))
+    if not (n >= 1e-12 and math.isfinite(n)):
+        return matrix_from_quat(q)  # raises with the message
+    w, x, y, z = (q / n).tolist()
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
 def _cross(a, b) -> np.ndarray:
     """a x b of 3-vectors (numpy's cross costs ~10 us on these; same arithmetic)."""
     a0, a1, a2 = a.tolist()
@@ -152,6 +168,9 @@ class Twin:
         self._body_ids: dict[str, int] = {}
         self._warn_badqacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]
         self._qpos, self._qvel, self._ctrl = d.qpos, d.qvel, d.ctrl
+        self._site_xpos, self._site_xmat = d.site_xpos, d.site_xmat
+        self._qadr_grip = int(m.jnt_qposadr[self._jnt_grip]) if self._jnt_grip is not None else None
+        self._qadr_spindle = int(m.jnt_qposadr[self._jnt_spindle]) if self._jnt_spindle is not None else None
         self._jam_on_kpa, self._jam_off_kpa = config.pneumatics.jam_on_kpa, config.pneumatics.jam_off_kpa
         self.reset(0)
 
@@ -412,7 +431,7 @@ class Twin:
         self._next_mocap = t + 1.0 / mc.rate_hz if force else self._next_mocap + 1.0 / mc.rate_hz
         q = self._qadr_free
         p = d.qpos[q:q + 3].copy()
-        R = matrix_from_quat(d.qpos[q + 3:q + 7])
+        R = _quat_mat(d.qpos[q + 3:q + 7])
         tip = self._p_S0S1()
         if self.config.sensor_noise:
             p = p + self._rng_mocap.normal(0.0, mc.position_noise_m, 3)
@@ -516,7 +535,7 @@ class Twin:
     def _p_S0S1(self) -> np.ndarray:
         d = self.data
         R0 = d.xmat[self._id_base].reshape(3, 3)
-        return R0.T @ (d.site_xpos[self._site_tip] - d.xpos[self._id_base])
+        return R0.T @ (self._site_xpos[self._site_tip] - d.xpos[self._id_base])
 
     def chamber_lengths_m(self) -> np.ndarray:
         if self.soft:
@@ -526,8 +545,9 @@ class Twin:
     def _vehicle_pose(self) -> VehiclePose:
         d = self.data
         q, v = self._qadr_free, self._dadr_free
-        R = matrix_from_quat(d.qpos[q:q + 7][3:])
-        return VehiclePose(p_IB=d.qpos[q:q + 3].copy(), R_IB=R, v_IB=d.qvel[v:v + 3].copy(), omega_B=d.qvel[v + 3:v + 6].copy())
+        qpos, qvel = self._qpos, self._qvel
+        R = _quat_mat(qpos[q + 3:q + 7])
+        return VehiclePose(p_IB=qpos[q:q + 3].copy(), R_IB=R, v_IB=qvel[v:v + 3].copy(), omega_B=qvel[v + 3:v + 6].copy())
 
     def _ee_contact_force_I(self) -> np.ndarray:
         m, d = self.model, self.data
@@ -546,28 +566,30 @@ class Twin:
 
     def state(self) -> TwinState:
         d = self.data
+        qpos, sx, sm = self._qpos, self._site_xpos, self._site_xmat
         lengths = self.chamber_lengths_m()
         a = arc_from_lengths(lengths, self.config.model.soft_arm)  # Eq.ForwardKin.2-4 on the tendon lengths
         arc = (a.curvature_1_m, a.phi_rad, a.theta_rad, a.length_m)
         sp = self._jnt_spindle
+        tip, ee = self._site_tip, self._site_ee
         return TwinState(
             t_s=float(d.time),
             vehicle=self._vehicle_pose(),
             rotor_speed_rad_s=self.omega.copy(),
-            eta_rad=float(d.qpos[self._qadr_rot]),
-            eta_rate_rad_s=float(d.qvel[self._dadr_rot]),
+            eta_rad=float(qpos[self._qadr_rot]),
+            eta_rate_rad_s=float(self._qvel[self._dadr_rot]),
             chamber_length_m=lengths,
             chamber_pressure_kpa=self.pneu.p_chamber_kpa.copy(),
             arc=arc,
-            p_IS1=d.site_xpos[self._site_tip].copy(),
-            R_IS1=d.site_xmat[self._site_tip].reshape(3, 3).copy(),
-            p_IE=d.site_xpos[self._site_ee].copy(),
-            R_IE=d.site_xmat[self._site_ee].reshape(3, 3).copy(),
-            contact_force_I_n=self._ee_contact_force_I(),
+            p_IS1=sx[tip].copy(),
+            R_IS1=sm[tip].reshape(3, 3).copy(),
+            p_IE=sx[ee].copy(),
+            R_IE=sm[ee].reshape(3, 3).copy(),
+            contact_force_I_n=self._ee_contact_force_I() if d.ncon else np.zeros(3),
             external_wrench_B=self._ext_wrench_B.copy(),
             jammed=bool(self.layer.jammed) if self.layer is not None else False,
-            gripper_opening_m=float(2 * d.qpos[self.model.jnt_qposadr[self._jnt_grip]]) if self._jnt_grip is not None else 0.0,
-            spindle_angle_rad=float(d.qpos[self.model.jnt_qposadr[sp]]) if sp is not None else 0.0,
+            gripper_opening_m=float(2 * qpos[self._qadr_grip]) if self._jnt_grip is not None else 0.0,
+            spindle_angle_rad=float(qpos[self._qadr_spindle]) if sp is not None else 0.0,
             on_stand=self.on_stand,
         )
 
