@@ -25,7 +25,7 @@ def test_paper_is_registered_and_rows_follow_the_numbers():
     }
     rows = paper.mission_rows(missions)
     by = {r["quantity"]: r for r in rows}
-    peak = next(r for q, r in by.items() if q.startswith("peak position deviation"))
+    peak = next(r for q, r in by.items() if q.startswith("peak position deviation") and "mean over" in q)
     assert peak["agrees"] and "jammed 3.0 / unjammed 2.0" in peak["twin"]
     assert all(r["agrees"] for q, r in by.items() if "soft (" in q and "spread" in q)
     held = next(r for q, r in by.items() if q.startswith("line_grasp_rigid: line held"))
@@ -39,7 +39,7 @@ def test_paper_is_registered_and_rows_follow_the_numbers():
         json.dumps(r)
     # the other way round disagrees
     swapped = dict(missions, line_grasp=missions["line_grasp_unjammed"], line_grasp_unjammed=missions["line_grasp"])
-    peak2 = next(r for r in paper.mission_rows(swapped) if r["quantity"].startswith("peak position deviation"))
+    peak2 = next(r for r in paper.mission_rows(swapped) if r["quantity"].startswith("peak position deviation") and "paired" in r["quantity"])
     assert not peak2["agrees"]
 
 

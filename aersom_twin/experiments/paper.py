@@ -187,6 +187,14 @@ def mission_rows(missions: dict) -> list[dict]:
             j, u = agg("line_grasp", "pushes", key), agg("line_grasp_unjammed", "pushes", key)
             rows.append(_row(E, f"{q}: unjammed < jammed (mean over {n['line_grasp']} seeds x 3 pushes)", unit,
                              "unjammed smaller", f"jammed {_r(j)} / unjammed {_r(u)}", j is not None and u is not None and u < j))
+        held = [i for i, (a, b) in enumerate(zip(missions["line_grasp"], missions["line_grasp_unjammed"]))
+                if a.get("status") == "completed" and b.get("status") == "completed"]
+        for key, unit, q in (("mean_peak_cm", "cm", "peak position deviation after ~15 N pushes"),
+                             ("mean_convergence_s", "s", "convergence time (1 cm band) after ~15 N pushes")):
+            j = _mean([missions["line_grasp"][i]["pushes"].get(key) for i in held])
+            u = _mean([missions["line_grasp_unjammed"][i]["pushes"].get(key) for i in held])
+            rows.append(_row(E, f"{q}: unjammed < jammed, paired over the {len(held)} seeds where both held the line", unit,
+                             "unjammed smaller", f"jammed {_r(j)} / unjammed {_r(u)}", j is not None and u is not None and u < j))
         E2 = "line grasping (fig_Exp3_2)"
         for part, label in (("pushes", "15 N pushes"), ("servo_pulls", "10 servo pulls (pulley)"),
                             ("vertical_pulls", "vertical pulls 5/10/16 cm")):
@@ -194,9 +202,11 @@ def mission_rows(missions: dict) -> list[dict]:
             for soft in ("line_grasp", "line_grasp_unjammed"):
                 s = agg(soft, part, "att_std_deg")
                 state = "jammed" if soft == "line_grasp" else "unjammed"
+                ns = sum(1 for x in missions[soft] if x.get(part, {}).get("att_std_deg") is not None)
+                nr = sum(1 for x in missions["line_grasp_rigid"] if x.get(part, {}).get("att_std_deg") is not None)
                 rows.append(_row(E2 if part != "pushes" else E, f"vehicle attitude error spread (std of |e_R|), {label}: "
-                                 f"soft ({state}) < rigid", "deg", "soft smaller",
-                                 f"soft {_r(s, 3)} / rigid {_r(r, 3)}", s is not None and r is not None and s < r))
+                                 f"soft ({state}) < rigid (mean over the runs that reached it)", "deg", "soft smaller",
+                                 f"soft {_r(s, 3)} (n={ns}) / rigid {_r(r, 3)} (n={nr})", s is not None and r is not None and s < r))
             for soft in ("line_grasp",):
                 s, rr = agg(soft, part, "att_q95_deg"), agg("line_grasp_rigid", part, "att_q95_deg")
                 rows.append(_row(E2 if part != "pushes" else E, f"vehicle attitude error 95th percentile, {label}: soft (jammed) "
