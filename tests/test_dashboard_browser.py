@@ -119,11 +119,15 @@ def test_a_second_tab_sees_the_same_twin_and_closing_it_stops_nothing(page, serv
     second.goto(served.url)
     second.get_by_text("Sim time").first.wait_for(timeout=60_000)
     time.sleep(1.0)
-    t1, t2 = sim_time(page), sim_time(second)
-    assert abs(t1 - t2) < 1.5  # one shared twin (each tab's status refreshes at 4 Hz)
+    # one shared twin: the second tab's sim time lies between two readings of the first
+    # (reads are slow on a loaded machine; each tab's status refreshes at 4 Hz)
+    t1a = sim_time(page)
+    t2 = sim_time(second)
+    t1b = sim_time(page)
+    assert t1a - 0.6 <= t2 <= t1b + 0.6
     second.close()
     time.sleep(1.0)
-    assert sim_time(page) > t1
+    assert sim_time(page) > t1b
 
 
 def test_mission_launched_from_the_gui_completes_and_is_recorded(page, served):
