@@ -153,20 +153,27 @@ class StiffeningLayer:
         """Jam: hold the current shape (qpos_spring <- qpos). The layer locks the stress the
         chambers put in the arm, so releasing the pressure keeps the shape; ``gravity_qfrc``
         (nv,) (MuJoCo's qfrc_bias at rest) lets the rest shape carry the weight it carried, so
-        jamming a sagging arm does not make it sag further. Unjam: rest back to straight."""
+        jamming a sagging arm does not make it sag further. Unjam: rest back to straight.
+
+        Axially the bellows are the elastic element (the unjammed axial stiffness is theirs, the
+        loose layer adds none): jamming locks the layer stress-free at the current length while
+        the bellows keep their force, so the axial passive force does not jump (no shortening
+        under a held chamber pull): rest_a <- q_a - k_a,old (q_a - rest_a,old) / k_a,new, which
+        already carries the axial weight."""
         if not self.has_layer or bool(jammed) == self.jammed:
             return
+        ka_old = np.array(self.model.jnt_stiffness[self.jnt_a], float)
+        rest_a_old = self.rest_a.copy()
         self.jammed = bool(jammed)
         if self.jammed:
             self.rest_x = qpos[self.qadr_x].copy()
             self.rest_y = qpos[self.qadr_y].copy()
-            self.rest_a = qpos[self.qadr_a].copy()
+            qa = qpos[self.qadr_a].copy()
+            self.rest_a = qa - ka_old * (qa - rest_a_old) / self.stiffness.axial_N_m
             if gravity_qfrc is not None:
                 kx, ky = self._directional()
-                s = self.stiffness
                 self.rest_x += gravity_qfrc[self.dadr_x] / kx
                 self.rest_y += gravity_qfrc[self.dadr_y] / ky
-                self.rest_a += gravity_qfrc[self.dadr_a] / s.axial_N_m
         else:
             self.rest_x[:] = 0.0
             self.rest_y[:] = 0.0
