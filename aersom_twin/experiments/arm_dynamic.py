@@ -10,14 +10,16 @@ command, and reports the largest deviation of the true tip from the target in S0
 
 The stiffening layer follows Eq.StiffeningLayer.1 as the missions apply it (``jam_for_phase(
 "move_rotary")``: ON): the arm converges unjammed, the layer is jammed at that shape
-(``JAM_SETTLE_S`` not counted) and the controller holds its pressures while jammed. The run with
-the layer unjammed throughout (controller active, the paper's "driven state" read literally) is
-reported beside it.
+(``JAM_SETTLE_S`` not counted). The controller stays active while jammed (fig_Exp2_2's "driven
+state": the pumps are active and drive the arm with the proposed control strategy), so
+``hold_when_jammed`` (the missions' default, which freezes the command while jammed) is off
+here. The run with the layer unjammed throughout is reported beside it.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -66,7 +68,8 @@ def run(seed: int = 0) -> dict:
     res = {}
     for name, jammed in (("jammed", True), ("unjammed", False)):
         twin = make_bench_twin(seed)
-        ctl = ArmController(controller_config("rl_adaptive"), hysteresis=models, agent=agent, rng=np.random.default_rng(seed))
+        cfg = replace(controller_config("rl_adaptive"), hold_when_jammed=False)  # driven state (docstring)
+        ctl = ArmController(cfg, hysteresis=models, agent=agent, rng=np.random.default_rng(seed))
         res[name] = stage_deviation(twin, ctl, target, jammed)
     return {
         "experiment": "arm-dynamic",
