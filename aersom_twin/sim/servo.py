@@ -22,6 +22,9 @@ class ServoModel:
     def _profile(self, target: float, dt: float) -> None:
         """Trapezoidal profile: accelerate toward the target at most profile_accel, cruise at
         profile_speed, and brake so it stops on the target."""
+        if target == self.q_ref and self.v_ref == 0.0:  # resting on the target: what the branch below gives
+            self.v_ref = 0.0
+            return
         p = self.p
         vmax, amax = p.profile_speed_rad_s, p.profile_accel_rad_s2
         e = target - self.q_ref
