@@ -302,11 +302,15 @@ class PneumaticsParams:
     # assumed: the valve driver's proportional correction on the sensed pressure (duty per kPa)
     driver_gain_per_kpa: float = 0.05
     # bellows hysteresis (Prandtl-Ishlinskii): effective pressure = a1 p + a2 p^2/60 + sum w_i play_{r_i}(p)
-    # assumed: loops of ~10 % of the range, wider on release than on suction (asymmetric)
-    hyst_linear: float = 0.72
+    # assumed: loops of ~10 % of the range, wider on release than on suction (asymmetric).
+    # The play weights were doubled from (0.08, 0.08, 0.06, 0.04): the isotonic test on the twin
+    # measured a loop of only ~5 % of the stroke with them (0.98 mm over 20 mm); hyst_linear
+    # lowered 0.72 -> 0.487 so the pull at -60 kPa on a suction sweep is unchanged (63.1 kPa
+    # effective, the workspace calibration of chamber_force_max_n).
+    hyst_linear: float = 0.487
     hyst_quadratic: float = 0.10
     hyst_play_radii_kpa: tuple[float, ...] = (2.0, 5.0, 9.0, 14.0)
-    hyst_play_weights: tuple[float, ...] = (0.08, 0.08, 0.06, 0.04)
+    hyst_play_weights: tuple[float, ...] = (0.16, 0.16, 0.12, 0.08)
     # stiffening-layer circuit (u_s, Eq.StiffeningLayer.1)
     layer_evacuate_time_constant_s: float = 0.15  # assumed: small layer volume
     layer_vent_time_constant_s: float = 0.10
