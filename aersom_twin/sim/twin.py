@@ -169,6 +169,8 @@ class Twin:
         self._warn_badqacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]
         self._qpos, self._qvel, self._ctrl = d.qpos, d.qvel, d.ctrl
         self._site_xpos, self._site_xmat = d.site_xpos, d.site_xmat
+        self._xpos, self._xquat = d.xpos, d.xquat
+        self._body_names: list[tuple[str, int]] | None = None
         self._qadr_grip = int(m.jnt_qposadr[self._jnt_grip]) if self._jnt_grip is not None else None
         self._qadr_spindle = int(m.jnt_qposadr[self._jnt_spindle]) if self._jnt_spindle is not None else None
         self._jam_on_kpa, self._jam_off_kpa = config.pneumatics.jam_on_kpa, config.pneumatics.jam_off_kpa
@@ -639,8 +641,12 @@ class Twin:
 
     def body_poses(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """Every named body's pose in I: name -> (p (3,), quat wxyz (4,))."""
-        m, d = self.model, self.data
-        return {m.body(b).name: (d.xpos[b].copy(), d.xquat[b].copy()) for b in range(1, m.nbody)}
+        names = self._body_names
+        if names is None:
+            m = self.model
+            names = self._body_names = [(m.body(b).name, b) for b in range(1, m.nbody)]
+        xpos, xquat = self._xpos, self._xquat
+        return {name: (xpos[b].copy(), xquat[b].copy()) for name, b in names}
 
     def body_meshes(self):
         """Triangle meshes of every body's visible geoms in the body frame (see sim/meshes.py)."""
