@@ -46,10 +46,10 @@ FINAL_WINDOW_S = 1.0
 TRAIN_TARGETS = 10
 TRAIN_SEGMENT_S = 3.0
 TRAIN_EPSILON = 0.1
-# assumed: the fixed k_p (kPa/mm) of both baselines: the better of {0.1, 0.3} for PID + EUPI on
-# this bench with the shaped reference and led feedforward (seed 0: RMS 14.61 / 14.64 mm, settling
-# 2.05 / 1.07 s; an earlier scan {0.1, 0.3, 0.6, 0.9} without them oscillated from 0.9); plain PID
-# gets the same value.
+# assumed: the fixed k_p (kPa/mm) of both baselines, from a scan for PID + EUPI on this bench
+# (seed 0, shaped reference, led feedforward): 0.1 -> RMS 15.26 mm / settling 2.42 s, 0.3 ->
+# 15.27 / 2.23, 0.45 -> 15.32 / 2.02 (a trade-off, no single best: the middle is taken; an
+# earlier scan without shaping oscillated from 0.9). Plain PID gets the same value.
 K_P_FIXED = 0.3
 CONTROLLERS = ("rl_adaptive", "pid_eupi", "pid")
 

@@ -4,7 +4,7 @@
     u_c = k_p e + k_i sum(e) + k_d (e_k - e_{k-1})     (Eq.ArmControl.3, discrete)
     k_p = k_p0 + lambda_1 exp(lambda_2 - lambda_3 / |e|)   (Eq.ArmControl.4)
 
-e = l_d - l is the chamber-length error in **mm** (the unit of the paper's state edges), u in kPa
+e = l_d - l (l_d: the shaped reference l_r, below) is the chamber-length error in **mm** (the unit of the paper's state edges), u in kPa
 (gauge, <= 0). l_d comes from the tip target through the inverse kinematics (Eq.IKArm), l is
 ``Sensors.chamber_length_m`` (the sensed tip through the same kinematics). u_p is the exact
 inverse of the identified EUPI model (``control.hysteresis``) of each chamber.
@@ -86,9 +86,9 @@ class ArmControllerConfig:
     rate_hz: float = ARM_CONTROL.rate_hz
     k_i: float = SOFT_ARM.k_i  # Table_Parameter
     k_d: float = SOFT_ARM.k_d  # Table_Parameter
-    # assumed: the fixed gain of the two ablation baselines (kPa/mm), the better of {0.1, 0.3} for
-    # PID + EUPI on the twin's bench with the shaped reference (settling 2.05 s vs 1.07 s, seed 0;
-    # the loop oscillates from ~0.9 kPa/mm); stated in the report.
+    # assumed: the fixed gain of the two ablation baselines (kPa/mm), the middle of a scan
+    # {0.1, 0.3, 0.45} for PID + EUPI on the twin's bench (RMS vs settling trade-off, see
+    # experiments/arm_ablation.py; the loop oscillates from ~0.9 kPa/mm); stated in the report.
     k_p_fixed: float = 0.3
     actions: tuple[tuple[float, float, float, float], ...] = DEFAULT_ACTIONS
     sarsa: SarsaConfig = field(default_factory=SarsaConfig)
