@@ -14,6 +14,10 @@ def _serve(args: argparse.Namespace) -> int:
     from aersom_twin.cli import fail
     from aersom_twin.dashboard.config import ServeConfig
 
+    # The sim thread is busy Python; hand the interpreter over more often so GUI callbacks
+    # (clicks, uploads) wait ~1 ms rather than ~5 ms for each of their turns.
+    sys.setswitchinterval(0.001)
+
     try:
         cfg = ServeConfig(
             host=args.host,

@@ -101,6 +101,10 @@ class ContactsPanel:
         from aersom_twin.dashboard.ghost import Ghost
 
         self.ghost = Ghost(dash.server)
+        self._ghost_lock = threading.Lock()
+        self._ghost_wake = threading.Event()
+        self._ghost_due = 0.0
+        threading.Thread(target=self._ghost_loop, name="aersom-ghost", daemon=True).start()
         self.points_handle = None
         self.arrows_handle = None
         self.selected_handle = None
@@ -147,7 +151,24 @@ class ContactsPanel:
             f"Added point {len(self.targets)} at ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m in **{dt_ms:.1f} ms** "
             f"(server: raycast + draw; median of {len(self.latencies_ms)}: {np.median(self.latencies_ms):.1f} ms)."
         )
-        self.update_ghost()
+        self.request_ghost()
+
+    def request_ghost(self, delay_s: float = 0.25) -> None:
+        """Plan the ghost on the worker thread once clicks pause for ``delay_s``: planning is
+        pure-Python work that would otherwise compete with the next click for the interpreter."""
+        self._ghost_due = time.perf_counter() + delay_s
+        self._ghost_wake.set()
+
+    def _ghost_loop(self) -> None:
+        while True:
+            self._ghost_wake.wait()
+            while (wait := self._ghost_due - time.perf_counter()) > 0:
+                time.sleep(wait)
+            self._ghost_wake.clear()
+            try:
+                self.update_ghost()
+            except Exception:
+                log.exception("ghost planning failed")
 
     def on_new_surface(self, *, clear: bool = True) -> None:
         """Perception replaced (or removed) the surface: the old points no longer lie on it."""
@@ -198,6 +219,10 @@ class ContactsPanel:
     def update_ghost(self) -> None:
         """Plan and draw the whole-body configuration for the selected point (hidden while a
         mission runs: the ghost is the plan before launch)."""
+        with self._ghost_lock:
+            self._update_ghost()
+
+    def _update_ghost(self) -> None:
         from aersom_twin.dashboard.ghost import plan, tool_length_m
 
         missions = self.dash.panels.get("Mission")
