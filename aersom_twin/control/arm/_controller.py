@@ -86,10 +86,10 @@ class ArmControllerConfig:
     rate_hz: float = ARM_CONTROL.rate_hz
     k_i: float = SOFT_ARM.k_i  # Table_Parameter
     k_d: float = SOFT_ARM.k_d  # Table_Parameter
-    # assumed: the fixed gain of the two ablation baselines (kPa/mm), the middle of a scan
-    # {0.1, 0.3, 0.45} for PID + EUPI on the twin's bench (RMS vs settling trade-off, see
-    # experiments/arm_ablation.py; the loop oscillates from ~0.9 kPa/mm); stated in the report.
-    k_p_fixed: float = 0.3
+    # assumed: the fixed gain (kPa/mm) of the pid modes, e.g. the missions' arm loop; the
+    # ablation passes its own (experiments/arm_ablation.K_P_FIXED, from a scan {0.1, 0.3, 0.45});
+    # the loop oscillates from ~0.9 kPa/mm.
+    k_p_fixed: float = 0.1
     actions: tuple[tuple[float, float, float, float], ...] = DEFAULT_ACTIONS
     sarsa: SarsaConfig = field(default_factory=SarsaConfig)
     learning: bool = True
