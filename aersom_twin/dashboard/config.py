@@ -20,7 +20,8 @@ class ServeConfig:
     port: int = 8080
     missions_dir: Path = Path("missions")
     recordings_dir: Path = Path("recordings")
-    scene_rate_hz: float = 30.0
+    # 40 Hz target so the measured stream stays >= 30 Hz under scheduling jitter (29 Hz median seen at 30)
+    scene_rate_hz: float = 40.0
     sim_tick_s: float = 0.01
     max_lag_s: float = 1.0
     plot_rate_hz: float = 2.0
