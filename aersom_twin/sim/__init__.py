@@ -20,7 +20,7 @@ def mj_step_per_s(duration_s: float = 2.0, config: ModelConfig | None = None, cp
     clock = time.process_time if cpu_time else time.perf_counter
     m = build_model(config or ModelConfig())
     d = mujoco.MjData(m)
-    d.qpos[2] = 1.0
+    d.qpos[2] = 100.0  # in the air for the whole timing (no floor contacts), as the twin flies
     mujoco.mj_forward(m, d)
     n = 0
     t0 = clock()
