@@ -37,7 +37,11 @@ def fail(message: str) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="aersom-twin", description=(__doc__ or "").splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="aersom-twin",
+        description="AeRSoM digital twin: browser dashboard, headless missions recorded to MCAP, replay, "
+        "point-cloud fitting and the paper's experiments. --json prints one JSON object on stdout.",
+    )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMAND_MODULES:
         importlib.import_module(name).add_parser(sub)
