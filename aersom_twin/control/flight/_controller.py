@@ -20,11 +20,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from aersom_twin.control.flight._coupling import coupling_wrench_B, manipulator_kinematics
+from aersom_twin.control.flight._coupling import _coupling_wrench_f, coupling_wrench_B, manipulator_kinematics
 from aersom_twin.control.flight._estimator import WrenchEstimator, WrenchEstimatorConfig
-from aersom_twin.control.flight._fast import cross
 from aersom_twin.control.flight._log import FlightDiagnostics, FlightLog
-from aersom_twin.geometry import attitude_error
 from aersom_twin.interfaces import FlightReference, Sensors
 from aersom_twin.params import (
     FLIGHT_CONTROL,
@@ -106,6 +104,9 @@ class FlightController:
         self._J = np.asarray(c.vehicle.inertia_B_kgm2, dtype=float)
         self._kp = np.asarray(c.kp_diag, dtype=float)
         self._kv = np.asarray(c.kv_diag, dtype=float)
+        self._kpl = [float(x) for x in c.kp_diag]
+        self._kvl = [float(x) for x in c.kv_diag]
+        self._Jl = [float(x) for x in c.vehicle.inertia_B_kgm2]
         self._w_min = c.vehicle.rotor_speed_min_rad_s
         self._w_max = c.vehicle.rotor_speed_max_rad_s
         self.estimator = WrenchEstimator(
@@ -119,12 +120,11 @@ class FlightController:
         self._t_prev: float | None = None
         self._eta_rate_prev: float | None = None
         self._eta_accel = 0.0
-        self._W_m_prev = np.zeros(6)
-        self._W_alloc_prev = np.zeros(6)
-        self._act_bias = np.zeros(6)
-        self._zero3 = np.zeros(3)
-        self._v_f: np.ndarray | None = None
-        self._w_f: np.ndarray | None = None
+        self._W_m_prev = [0.0] * 6
+        self._W_alloc_prev = [0.0] * 6
+        self._act_bias = [0.0] * 6
+        self._v_f: list[float] | None = None
+        self._w_f: list[float] | None = None
         self.last: FlightDiagnostics | None = None
         if self.log is not None:
             self.log.clear()
@@ -140,13 +140,14 @@ class FlightController:
         return W
 
     def update(self, sensors: Sensors, reference: FlightReference) -> np.ndarray:
+        # 3-vectors and 3x3 matrices as plain Python floats (numpy costs ~1 us per op on these)
         c = self.config
         pose = sensors.mocap
-        p = np.asarray(pose.p_IB, dtype=float)
-        R = np.asarray(pose.R_IB, dtype=float)
-        v = np.asarray(pose.v_IB, dtype=float)
-        w = np.asarray(pose.omega_B, dtype=float)
-        if not math.isfinite(float(p.sum() + R.sum() + v.sum() + w.sum())):  # one check: NaN/inf propagate
+        p = _floats(pose.p_IB)
+        r = _floats(pose.R_IB, flat=True)  # row-major R_IB
+        v = _floats(pose.v_IB)
+        w = _floats(pose.omega_B)
+        if not math.isfinite(sum(p) + sum(r) + sum(v) + sum(w)):  # one check: NaN/inf propagate
             raise ValueError(f"non-finite motion-capture pose at t={sensors.t_s}")
         t = float(sensors.t_s)
         dt = self._dt if self._t_prev is None or not t > self._t_prev else t - self._t_prev
@@ -161,88 +162,116 @@ class FlightController:
         self._eta_rate_prev = eta_rate
         if c.twist_filter_tau_s > 0:
             if self._v_f is None:
-                self._v_f, self._w_f = v.copy(), w.copy()
+                self._v_f, self._w_f = v, w
             else:
                 a_f = dt / (c.twist_filter_tau_s + dt)
-                self._v_f += a_f * (v - self._v_f)
-                self._w_f += a_f * (w - self._w_f)
+                vf, wf = self._v_f, self._w_f
+                self._v_f = [vf[i] + a_f * (v[i] - vf[i]) for i in range(3)]
+                self._w_f = [wf[i] + a_f * (w[i] - wf[i]) for i in range(3)]
             v, w = self._v_f, self._w_f
+        w0, w1, w2 = w
 
         # errors of Eq.FlightControl.5, in B
-        Rt = R.T
-        R_d = np.asarray(reference.R_IB_d, dtype=float)
-        RtRd = Rt @ R_d
-        e_pos = Rt @ (p - reference.p_IB_d)
-        e_att = attitude_error(R, R_d)
-        e_vel = Rt @ (v - reference.v_IB_d)
-        w_d = RtRd @ reference.omega_B_d
-        e_w = w - w_d
-        e_p = np.concatenate([e_pos, e_att])
-        e_v = np.concatenate([e_vel, e_w])
+        rd = _floats(reference.R_IB_d, flat=True)
+        pd = _floats(reference.p_IB_d)
+        vd = _floats(reference.v_IB_d)
+        e_pos = _rt_mul(r, p[0] - pd[0], p[1] - pd[1], p[2] - pd[2])
+        # attitude_error: 1/2 (R_d^T R - R^T R_d)^vee
+        e_att = [
+            (
+                (rd[2] * r[1] + rd[5] * r[4] + rd[8] * r[7]) - (r[2] * rd[1] + r[5] * rd[4] + r[8] * rd[7])
+            ) * 0.5,
+            (
+                (rd[0] * r[2] + rd[3] * r[5] + rd[6] * r[8]) - (r[0] * rd[2] + r[3] * rd[5] + r[6] * rd[8])
+            ) * 0.5,
+            (
+                (rd[1] * r[0] + rd[4] * r[3] + rd[7] * r[6]) - (r[1] * rd[0] + r[4] * rd[3] + r[7] * rd[6])
+            ) * 0.5,
+        ]
+        e_vel = _rt_mul(r, v[0] - vd[0], v[1] - vd[1], v[2] - vd[2])
+        wd0, wd1, wd2 = _rt_mul(r, *_r_mul(rd, *_floats(reference.omega_B_d)))
+        e_w = [w0 - wd0, w1 - wd1, w2 - wd2]
 
         # virtual input of Eq.FlightControl.4: absolute acceleration of B (in B) and body angular acc.
-        kp, kv = self._kp, self._kv
-        a_star = Rt @ reference.a_IB_d - (kp[:3] * e_pos + kv[:3] * e_vel) / self._m
-        dw_d = RtRd @ reference.domega_B_d - cross(w, w_d)
-        dw_star = dw_d - (kp[3:] * e_att + kv[3:] * e_w) / self._J
-        g_B = Rt[:, 2] * GRAVITY_M_S2
+        kp, kv, m, J = self._kpl, self._kvl, self._m, self._Jl
+        ad = _rt_mul(r, *_floats(reference.a_IB_d))
+        a_star = [ad[i] - (kp[i] * e_pos[i] + kv[i] * e_vel[i]) / m for i in range(3)]
+        dd = _rt_mul(r, *_r_mul(rd, *_floats(reference.domega_B_d)))
+        dw_d = (dd[0] - (w1 * wd2 - w2 * wd1), dd[1] - (w2 * wd0 - w0 * wd2), dd[2] - (w0 * wd1 - w1 * wd0))
+        dw_star = [dw_d[i] - (kp[3 + i] * e_att[i] + kv[3 + i] * e_w[i]) / J[i] for i in range(3)]
+        g_B = [r[6] * GRAVITY_M_S2, r[7] * GRAVITY_M_S2, r[8] * GRAVITY_M_S2]
 
         # external wrench estimate with the wrench that acted over the last period
         if c.wrench_source == "telemetry":
-            W_c_meas = self._A @ np.square(np.asarray(sensors.rotor_speed_rad_s, dtype=float))
+            W_c_meas = (self._A @ np.square(np.asarray(sensors.rotor_speed_rad_s, dtype=float))).tolist()
             if c.actuator_bias_tau_s > 0 and self.last is not None:
                 a_b = dt / (c.actuator_bias_tau_s + dt)
-                self._act_bias += a_b * (self._W_alloc_prev - W_c_meas - self._act_bias)
+                ab, wa = self._act_bias, self._W_alloc_prev
+                self._act_bias = [ab[i] + a_b * (wa[i] - W_c_meas[i] - ab[i]) for i in range(6)]
         else:
             W_c_meas = self._W_alloc_prev
-        if c.use_coupling_model and c.coupling_dynamic_terms:
-            kin = manipulator_kinematics(eta, eta_rate, self._eta_accel, c.manipulator)
-            P_rel = c.manipulator.mass_kg * (R @ (cross(w, kin.p_cm_B) + kin.dp_cm_B))
+        dynamic = c.use_coupling_model and c.coupling_dynamic_terms
+        if dynamic:
+            # W_m of Eq.FlightControl.0 at the commanded accelerations (it needs only a_star, dw_star)
+            W_m, pk = _coupling_wrench_f(eta, eta_rate, self._eta_accel, w, dw_star, a_star, g_B, c.manipulator)
+            mm = c.manipulator.mass_kg
+            q0 = (w1 * pk[2] - w2 * pk[1]) + pk[3]
+            q1 = (w2 * pk[0] - w0 * pk[2]) + pk[4]
+            q2 = (w0 * pk[1] - w1 * pk[0]) + pk[5]
+            P_rel = [mm * x for x in _r_mul(r, q0, q1, q2)]
+        else:
+            P_rel = None
+        W_e_hat = self.estimator._update_f(dt, v, r, w, W_c_meas, self._W_m_prev, P_rel)
+        if dynamic:
+            pass
         elif c.use_coupling_model:
-            kin, P_rel = manipulator_kinematics(eta, 0.0, 0.0, c.manipulator), None
+            z = (0.0, 0.0, 0.0)
+            W_m, _ = _coupling_wrench_f(eta, 0.0, 0.0, z, z, z, g_B, c.manipulator)
         else:
-            kin, P_rel = None, None
-        W_e_hat = self.estimator.update(dt, v, R, w, W_c_meas, self._W_m_prev, P_rel)
-
-        # coupling wrench of Eq.FlightControl.0 at the commanded accelerations
-        if kin is not None and c.coupling_dynamic_terms:
-            W_m = coupling_wrench_B(kin, w, dw_star, a_star, g_B, c.manipulator)
-        elif kin is not None:
-            W_m = coupling_wrench_B(kin, self._zero3, self._zero3, self._zero3, g_B, c.manipulator)
-        else:
-            W_m = np.zeros(6)
+            W_m = [0.0] * 6
 
         # feedback linearization, Eq.FlightControl.3 (C t_b + m v_b' = m a_B for the linear part)
-        W_cmd = np.empty(6)
-        W_cmd[:3] = self._m * (a_star + g_B) - W_m[:3]
-        W_cmd[3:] = self._J * dw_star + cross(w, self._J * w) - W_m[3:]
+        Jw0, Jw1, Jw2 = J[0] * w0, J[1] * w1, J[2] * w2
+        W_cmd = [
+            m * (a_star[0] + g_B[0]) - W_m[0],
+            m * (a_star[1] + g_B[1]) - W_m[1],
+            m * (a_star[2] + g_B[2]) - W_m[2],
+            J[0] * dw_star[0] + (w1 * Jw2 - w2 * Jw1) - W_m[3],
+            J[1] * dw_star[1] + (w2 * Jw0 - w0 * Jw2) - W_m[4],
+            J[2] * dw_star[2] + (w0 * Jw1 - w1 * Jw0) - W_m[5],
+        ]
+        ab = self._act_bias
         if c.use_estimator:
-            W_cmd -= W_e_hat
-        W_cmd += self._act_bias
-        if not math.isfinite(float(W_cmd.sum())):
-            raise ValueError(f"non-finite commanded wrench at t={t}: {W_cmd!r}")
-        # inverse allocation: exact A^-1 W inside the rotor box, else the bounded solve of Allocation
-        x = self._A_inv @ W_cmd
-        if x.min() >= self._wsq_min and x.max() <= self._wsq_max:
-            omega_sq, W_alloc, saturated = x, W_cmd, False
+            W_cmd = [W_cmd[i] - W_e_hat[i] + ab[i] for i in range(6)]
         else:
-            res = self.allocation.solve(W_cmd)
+            W_cmd = [W_cmd[i] + ab[i] for i in range(6)]
+        W_cmd_a = np.array(W_cmd)
+        if not math.isfinite(sum(W_cmd)):
+            raise ValueError(f"non-finite commanded wrench at t={t}: {W_cmd_a!r}")
+        # inverse allocation: exact A^-1 W inside the rotor box, else the bounded solve of Allocation
+        x = self._A_inv @ W_cmd_a
+        xl = x.tolist()
+        if min(xl) >= self._wsq_min and max(xl) <= self._wsq_max:
+            omega_sq, W_alloc, saturated = x, W_cmd_a, False
+            self._W_alloc_prev = W_cmd
+        else:
+            res = self.allocation.solve(W_cmd_a)
             omega_sq, W_alloc, saturated = res.omega_sq, res.wrench_B, True
+            self._W_alloc_prev = np.asarray(W_alloc, dtype=float).tolist()
         omega_cmd = np.sqrt(omega_sq)
         if saturated:
             omega_cmd = np.clip(omega_cmd, self._w_min, self._w_max)
         self._W_m_prev = W_m
-        self._W_alloc_prev = W_alloc
 
         self.last = FlightDiagnostics(
             t_s=t,
-            e_p_B=e_p,
-            e_v_B=e_v,
-            wrench_cmd_B=W_cmd,
+            e_p_B=np.array(e_pos + e_att),
+            e_v_B=np.array(e_vel + e_w),
+            wrench_cmd_B=W_cmd_a,
             wrench_alloc_B=W_alloc,
-            wrench_m_B=W_m,
-            wrench_e_hat_B=W_e_hat,
-            force_e_hat_I=self.estimator.force_I,
+            wrench_m_B=np.array(W_m),
+            wrench_e_hat_B=np.array(W_e_hat),
+            force_e_hat_I=np.array(self.estimator._F_I),
             rotor_speed_cmd_rad_s=omega_cmd,
             eta_accel_rad_s2=self._eta_accel,
             saturated=saturated,
@@ -250,6 +279,32 @@ class FlightController:
         if self.log is not None:
             self.log.append(self.last)
         return omega_cmd
+
+
+def _floats(x, flat: bool = False) -> list[float]:
+    """A numpy array (or sequence) as a flat list of Python floats."""
+    if type(x) is np.ndarray and x.dtype == np.float64:
+        return x.ravel().tolist() if flat else x.tolist()
+    a = np.asarray(x, dtype=float)
+    return a.ravel().tolist() if flat else a.tolist()
+
+
+def _rt_mul(r, x0: float, x1: float, x2: float) -> list[float]:
+    """R^T x for row-major R (9 floats)."""
+    return [
+        r[0] * x0 + r[3] * x1 + r[6] * x2,
+        r[1] * x0 + r[4] * x1 + r[7] * x2,
+        r[2] * x0 + r[5] * x1 + r[8] * x2,
+    ]
+
+
+def _r_mul(r, x0: float, x1: float, x2: float) -> list[float]:
+    """R x for row-major R (9 floats)."""
+    return [
+        r[0] * x0 + r[1] * x1 + r[2] * x2,
+        r[3] * x0 + r[4] * x1 + r[5] * x2,
+        r[6] * x0 + r[7] * x1 + r[8] * x2,
+    ]
 
 
 __all__ = ["FlightController", "FlightControllerConfig"]

@@ -15,7 +15,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aersom_twin.control.flight._fast import cross
 from aersom_twin.params import FLIGHT_CONTROL, GRAVITY_M_S2, VEHICLE
 
 
@@ -45,26 +44,42 @@ class WrenchEstimator:
         self._m = float(c.mass_kg)
         self._J = np.asarray(c.inertia_B_kgm2, dtype=float)
         self._weight_I = np.array([0.0, 0.0, self._m * GRAVITY_M_S2])
+        self._weight_z = self._m * GRAVITY_M_S2
+        self._ke_fl = [float(x) for x in c.ke_diag[:3]]
+        self._ke_tl = [float(x) for x in c.ke_diag[3:]]
+        self._Jl = [float(x) for x in c.inertia_B_kgm2]
         self.reset()
 
     def reset(self) -> None:
+        # state as plain floats (3-vectors are faster as Python floats than as numpy arrays)
         self._started = False
-        self._lin0 = np.zeros(3)
-        self._ang0 = np.zeros(3)
-        self._int_lin = np.zeros(3)
-        self._int_ang = np.zeros(3)
-        self._F_I = np.zeros(3)
-        self._tau_B = np.zeros(3)
-        self._R = np.eye(3)
+        self._lin0 = [0.0, 0.0, 0.0]
+        self._ang0 = [0.0, 0.0, 0.0]
+        self._int_lin = [0.0, 0.0, 0.0]
+        self._int_ang = [0.0, 0.0, 0.0]
+        self._F_I = [0.0, 0.0, 0.0]
+        self._tau_B = [0.0, 0.0, 0.0]
+        self._R = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]  # row-major R_IB
+
+    def _wrench_B_list(self) -> list[float]:
+        if not self._started:
+            return [0.0] * 6
+        r, f = self._R, self._F_I
+        return [
+            r[0] * f[0] + r[3] * f[1] + r[6] * f[2],
+            r[1] * f[0] + r[4] * f[1] + r[7] * f[2],
+            r[2] * f[0] + r[5] * f[1] + r[8] * f[2],
+            *self._tau_B,
+        ]
 
     @property
     def wrench_B(self) -> np.ndarray:
         """Latest estimate (6,) [F_e; tau_e] in B (force rotated with the last R_IB)."""
-        return np.concatenate([self._R.T @ self._F_I, self._tau_B]) if self._started else np.zeros(6)
+        return np.array(self._wrench_B_list())
 
     @property
     def force_I(self) -> np.ndarray:
-        return self._F_I.copy()
+        return np.array(self._F_I)
 
     def update(
         self,
@@ -84,29 +99,57 @@ class WrenchEstimator:
         F_e exactly, so F_m (which is minus the rate of that relative momentum) drops out and no
         acceleration is needed; otherwise F_m of ``wrench_m_B`` is integrated. Returns the
         estimate (6,) in B."""
+        P = None if momentum_m_rel_I is None else np.asarray(momentum_m_rel_I, dtype=float).tolist()
+        return np.array(
+            self._update_f(
+                dt_s,
+                np.asarray(v_IB, dtype=float).tolist(),
+                np.asarray(R_IB, dtype=float).ravel().tolist(),
+                np.asarray(omega_B, dtype=float).tolist(),
+                np.asarray(wrench_c_B, dtype=float).tolist(),
+                np.asarray(wrench_m_B, dtype=float).tolist(),
+                P,
+            )
+        )
+
+    def _update_f(self, dt_s, v, r, w, Wc, Wm, P) -> list[float]:
+        """``update`` on plain floats: v, w, P lists of 3, r row-major R_IB (9), Wc/Wm lists of 6;
+        returns the estimate (6 floats) in B."""
         if not dt_s > 0.0:
             raise ValueError(f"dt_s must be positive, got {dt_s!r}")
-        R = np.asarray(R_IB, dtype=float)
-        w = np.asarray(omega_B, dtype=float)
-        lin = self._m * np.asarray(v_IB, dtype=float)
-        if momentum_m_rel_I is not None:
-            lin = lin + np.asarray(momentum_m_rel_I, dtype=float)
-        Jw = self._J * w
-        self._R = R
+        m = self._m
+        if P is not None:
+            lin = [m * v[0] + P[0], m * v[1] + P[1], m * v[2] + P[2]]
+        else:
+            lin = [m * v[0], m * v[1], m * v[2]]
+        J = self._Jl
+        w0, w1, w2 = w
+        Jw0, Jw1, Jw2 = J[0] * w0, J[1] * w1, J[2] * w2
+        self._R = r
         if not self._started:
-            self._lin0, self._ang0 = lin.copy(), Jw.copy()
+            self._lin0, self._ang0 = lin, [Jw0, Jw1, Jw2]
             self._started = True
-            return self.wrench_B
-        Wc = np.asarray(wrench_c_B, dtype=float)
-        Wm = np.asarray(wrench_m_B, dtype=float)
+            return self._wrench_B_list()
         # model part of the momentum rate (everything except W_e), with the previous estimate
-        rhs_lin = R @ (Wc[:3] if momentum_m_rel_I is not None else Wc[:3] + Wm[:3]) - self._weight_I
-        rhs_ang = Wc[3:] + Wm[3:] - cross(w, Jw)
-        self._int_lin += dt_s * (rhs_lin + self._F_I)
-        self._int_ang += dt_s * (rhs_ang + self._tau_B)
-        self._F_I = self._ke_f * (lin - self._lin0 - self._int_lin)
-        self._tau_B = self._ke_t * (Jw - self._ang0 - self._int_ang)
-        return self.wrench_B
+        if P is not None:
+            f0, f1, f2 = Wc[0], Wc[1], Wc[2]
+        else:
+            f0, f1, f2 = Wc[0] + Wm[0], Wc[1] + Wm[1], Wc[2] + Wm[2]
+        wz = self._weight_z
+        rl0 = r[0] * f0 + r[1] * f1 + r[2] * f2
+        rl1 = r[3] * f0 + r[4] * f1 + r[5] * f2
+        rl2 = r[6] * f0 + r[7] * f1 + r[8] * f2 - wz
+        ra0 = Wc[3] + Wm[3] - (w1 * Jw2 - w2 * Jw1)
+        ra1 = Wc[4] + Wm[4] - (w2 * Jw0 - w0 * Jw2)
+        ra2 = Wc[5] + Wm[5] - (w0 * Jw1 - w1 * Jw0)
+        F, T, il, ia = self._F_I, self._tau_B, self._int_lin, self._int_ang
+        il = [il[0] + dt_s * (rl0 + F[0]), il[1] + dt_s * (rl1 + F[1]), il[2] + dt_s * (rl2 + F[2])]
+        ia = [ia[0] + dt_s * (ra0 + T[0]), ia[1] + dt_s * (ra1 + T[1]), ia[2] + dt_s * (ra2 + T[2])]
+        self._int_lin, self._int_ang = il, ia
+        kf, kt, l0, a0 = self._ke_fl, self._ke_tl, self._lin0, self._ang0
+        self._F_I = [kf[i] * (lin[i] - l0[i] - il[i]) for i in range(3)]
+        self._tau_B = [kt[0] * (Jw0 - a0[0] - ia[0]), kt[1] * (Jw1 - a0[1] - ia[1]), kt[2] * (Jw2 - a0[2] - ia[2])]
+        return self._wrench_B_list()
 
 
 __all__ = ["WrenchEstimator", "WrenchEstimatorConfig"]
