@@ -281,9 +281,12 @@ class FlightController:
         return omega_cmd
 
 
+_F64 = np.dtype(np.float64)  # builtin dtypes are singletons (an ``is`` test; else the slow path)
+
+
 def _floats(x, flat: bool = False) -> list[float]:
     """A numpy array (or sequence) as a flat list of Python floats."""
-    if type(x) is np.ndarray and x.dtype == np.float64:
+    if type(x) is np.ndarray and x.dtype is _F64:
         return x.ravel().tolist() if flat else x.tolist()
     a = np.asarray(x, dtype=float)
     return a.ravel().tolist() if flat else a.tolist()
