@@ -402,14 +402,16 @@ class MissionRunner:
             return not self.finished
 
     def _one_tick(self) -> None:
-        from aersom_twin.sim import SimulationError
-
         twin = self.twin
         try:
             for hook in self._task_hooks:
                 hook.update(twin)
             state = twin.step(TICK_S)
-        except SimulationError as exc:
+        except Exception as exc:
+            from aersom_twin.sim import SimulationError  # here, not per tick (an import costs ~1 us)
+
+            if not isinstance(exc, SimulationError):
+                raise
             self._tick += 1
             self._finish("aborted", f"simulation diverged: {exc}")
             return
@@ -417,10 +419,15 @@ class MissionRunner:
         self.state = state
         sensors = twin.sensors()
         v = state.vehicle
-        if not (np.all(np.isfinite(v.p_IB)) and np.all(np.isfinite(v.v_IB))):
+        # plain floats: numpy's isfinite/all/norm cost ~1 us each on 3-vectors
+        (p0, p1, p2), (v0, v1, v2) = R._l(v.p_IB), R._l(v.v_IB)
+        if not math.isfinite(p0 + p1 + p2 + v0 + v1 + v2) and not all(
+            math.isfinite(x) for x in (p0, p1, p2, v0, v1, v2)  # the sum may overflow
+        ):
             self._finish("aborted", f"simulation diverged: non-finite vehicle state at t = {self.t_s:.3f} s")
             return
-        speed, rate = float(np.linalg.norm(v.v_IB)), float(np.linalg.norm(v.omega_B))
+        w0, w1, w2 = R._l(v.omega_B)
+        speed, rate = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2), math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
         if speed > MAX_SPEED_M_S or rate > MAX_RATE_RAD_S:
             self._finish("aborted", f"simulation diverged: runaway speed {speed:.1f} m/s, body rate {rate:.1f} rad/s "
                                     f"at t = {self.t_s:.3f} s")
@@ -471,17 +478,17 @@ class MissionRunner:
         t = self.t_s
         twin = self.twin
         diag = getattr(self.flight, "last", None) if self.flight is not None else None
+        arm_target = getattr(twin, "arm_target_S0_m", None) if self.mission.robot.arm == "soft" else None
+        rows = self.rows
         out = [
             ("/state", R.state_row(state)),
-            ("/command", R.command_row(t, max(self._phase_i, 0), self.reference, twin.command,
-                                       getattr(twin, "arm_target_S0_m", None) if self.mission.robot.arm == "soft" else None)),
+            ("/command", R.command_row(t, max(self._phase_i, 0), self.reference, twin.command, arm_target)),
             ("/estimate", R.estimate_row(t, sensors, None if diag is None else diag.wrench_e_hat_B)),
         ]
         if self._tick % ARM_EVERY == 0:
-            out.append(("/arm", R.arm_row(t, sensors, state,
-                                          getattr(twin, "arm_target_S0_m", None) if self.mission.robot.arm == "soft" else None)))
+            out.append(("/arm", R.arm_row(t, sensors, state, arm_target)))
         for topic, row in out:
-            self.rows[topic].append(row)
+            rows[topic].append(row)
         if self.sinks:
             t0, c0 = time.perf_counter(), time.process_time()
             for s in self.sinks:
