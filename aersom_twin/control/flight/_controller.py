@@ -20,7 +20,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from aersom_twin.control.flight._coupling import _coupling_wrench_f, coupling_wrench_B, manipulator_kinematics
+from aersom_twin.control.flight._coupling import (
+    _coupling_wrench_f,
+    _manipulator_consts,
+    coupling_wrench_B,
+    manipulator_kinematics,
+)
 from aersom_twin.control.flight._estimator import WrenchEstimator, WrenchEstimatorConfig
 from aersom_twin.control.flight._log import FlightDiagnostics, FlightLog
 from aersom_twin.interfaces import FlightReference, Sensors
@@ -107,6 +112,7 @@ class FlightController:
         self._kpl = [float(x) for x in c.kp_diag]
         self._kvl = [float(x) for x in c.kv_diag]
         self._Jl = [float(x) for x in c.vehicle.inertia_B_kgm2]
+        self._mconst = _manipulator_consts(c.manipulator)
         self._w_min = c.vehicle.rotor_speed_min_rad_s
         self._w_max = c.vehicle.rotor_speed_max_rad_s
         self.estimator = WrenchEstimator(
@@ -213,8 +219,8 @@ class FlightController:
         dynamic = c.use_coupling_model and c.coupling_dynamic_terms
         if dynamic:
             # W_m of Eq.FlightControl.0 at the commanded accelerations (it needs only a_star, dw_star)
-            W_m, pk = _coupling_wrench_f(eta, eta_rate, self._eta_accel, w, dw_star, a_star, g_B, c.manipulator)
-            mm = c.manipulator.mass_kg
+            W_m, pk = _coupling_wrench_f(eta, eta_rate, self._eta_accel, w, dw_star, a_star, g_B, self._mconst)
+            mm = self._mconst[1]
             q0 = (w1 * pk[2] - w2 * pk[1]) + pk[3]
             q1 = (w2 * pk[0] - w0 * pk[2]) + pk[4]
             q2 = (w0 * pk[1] - w1 * pk[0]) + pk[5]
@@ -226,7 +232,7 @@ class FlightController:
             pass
         elif c.use_coupling_model:
             z = (0.0, 0.0, 0.0)
-            W_m, _ = _coupling_wrench_f(eta, 0.0, 0.0, z, z, z, g_B, c.manipulator)
+            W_m, _ = _coupling_wrench_f(eta, 0.0, 0.0, z, z, z, g_B, self._mconst)
         else:
             W_m = [0.0] * 6
 

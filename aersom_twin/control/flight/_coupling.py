@@ -110,18 +110,20 @@ def coupling_wrench_B(
     return np.concatenate([F, tau])
 
 
-def _coupling_wrench_f(
-    eta_rad: float, de: float, dde: float, w, dw, a, g, params: ManipulatorParams
-) -> tuple[list[float], list[float]]:
+def _manipulator_consts(params: ManipulatorParams) -> tuple:
+    """The constants of ``params`` that ``_coupling_wrench_f`` needs, as plain floats (computed once
+    per controller: hashing the params for an lru_cache costs ~1 us per call)."""
+    return (params, float(params.mass_kg), _com_M_l(params), _p_BM_l(params), _inertia_M_l(params))
+
+
+def _coupling_wrench_f(eta_rad: float, de: float, dde: float, w, dw, a, g, consts: tuple) -> tuple[list[float], list[float]]:
     """``manipulator_kinematics`` + ``coupling_wrench_B`` on plain floats (the 200 Hz loop): w, dw,
-    a, g sequences of 3 floats. Returns (W_m as 6 floats, [p_cm_B, dp_cm_B] as 6 floats)."""
+    a, g sequences of 3 floats; ``consts`` from ``_manipulator_consts``. Returns (W_m as 6 floats,
+    [p_cm_B, dp_cm_B] as 6 floats)."""
+    params, m, (cm0, cm1, cm2), (b0, b1, b2), (Jx, Jy, Jz) = consts
     if not (math.isfinite(eta_rad) and math.isfinite(de) and math.isfinite(dde)):
         manipulator_kinematics(eta_rad, de, dde, params)  # raises the ValueError naming the input
     c, s = math.cos(eta_rad), math.sin(eta_rad)
-    cm0, cm1, cm2 = _com_M_l(params)
-    b0, b1, b2 = _p_BM_l(params)
-    Jx, Jy, Jz = _inertia_M_l(params)
-    m = params.mass_kg
     # r = R_y(eta) com_M; p = p_BM + r; dp = de e_y x r; ddp = dde e_y x r + de^2 e_y x e_y x r
     r0, r1, r2 = c * cm0 + s * cm2, cm1, -s * cm0 + c * cm2
     p0, p1, p2 = b0 + r0, b1 + r1, b2 + r2
