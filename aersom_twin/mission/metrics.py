@@ -5,9 +5,11 @@ mission.format and the pure Table_Exp1 function of experiments.robust_flight.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from aersom_twin.geometry import matrix_from_quat, rpy_from_matrix
+from aersom_twin.geometry import matrix_from_quat
 from aersom_twin.mission import format as F
 
 POSE_AXES = ("x_cm", "y_cm", "z_cm", "roll_deg", "pitch_deg", "yaw_deg")  # as experiments.robust_flight.AXES
@@ -24,13 +26,42 @@ def pose_errors(state_rows: list[dict], command_rows: list[dict]) -> tuple[np.nd
         if c is None:
             continue
         t.append(s["t_s"])
-        e_p.append(np.subtract(s["p_IB"], c["p_IB_d"]))
-        R = matrix_from_quat(np.asarray(s["q_IB"]))
-        R_d = matrix_from_quat(np.asarray(c["q_IB_d"]))
-        e_a.append(rpy_from_matrix(R_d.T @ R))
+        p, p_d = s["p_IB"], c["p_IB_d"]
+        e_p.append([p[0] - p_d[0], p[1] - p_d[1], p[2] - p_d[2]])
+        e_a.append(_rpy_of_rel(_mat_f(s["q_IB"]), _mat_f(c["q_IB_d"])))
     if not t:
         return np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3))
     return np.asarray(t), np.asarray(e_p), np.asarray(e_a)
+
+
+def _mat_f(q) -> tuple[float, ...]:
+    """geometry.matrix_from_quat on plain floats (row-major 9-tuple): this runs twice per row."""
+    w, x, y, z = (float(v) for v in q)
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    if not math.isfinite(n) or n < 1e-12:
+        matrix_from_quat(np.asarray(q))  # raises its ValueError
+    w, x, y, z = w / n, x / n, y / n, z / n
+    return (
+        1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y),
+    )
+
+
+def _rpy_of_rel(r, d) -> list[float]:
+    """geometry.rpy_from_matrix(R_d^T R) on plain floats (r, d row-major 9-tuples of R, R_d)."""
+    def m(i: int, j: int) -> float:  # (R_d^T R)[i, j]
+        return d[i] * r[j] + d[3 + i] * r[3 + j] + d[6 + i] * r[6 + j]
+
+    m20 = m(2, 0)
+    pitch = math.asin(max(-1.0, min(1.0, -m20)))
+    if abs(m20) < 1.0 - 1e-12:
+        roll = math.atan2(m(2, 1), m(2, 2))
+        yaw = math.atan2(m(1, 0), m(0, 0))
+    else:  # gimbal lock: put all of the remaining rotation into yaw
+        roll = 0.0
+        yaw = math.atan2(-m(0, 1), m(1, 1))
+    return [roll, pitch, yaw]
 
 
 def pose_error_table(t: np.ndarray, e_p: np.ndarray, e_rpy: np.ndarray, intervals) -> dict:
