@@ -22,27 +22,24 @@ def benchmark_cloud(n_points: int = 100_000, noise_m: float = 5e-4, seed: int = 
     return X + rng.normal(0.0, noise_m, X.shape)
 
 
-def nurbs_fit_100k_s(repeats: int = 3, config: FitConfig = FitConfig()) -> float:
-    """Best wall time (s) of ``fit_surface`` on 100k scattered noisy points (default config:
-    auto control net, here 40 x 40, one parameter correction)."""
+def _best_fit_time_s(clock, repeats: int, config: FitConfig) -> float:
     X = benchmark_cloud(100_000)
     fit_surface(X[:5000], config)  # warm-up (allocator, caches)
     best = float("inf")
     for _ in range(repeats):
-        t = time.perf_counter()
+        t = clock()
         fit_surface(X, config)
-        best = min(best, time.perf_counter() - t)
+        best = min(best, clock() - t)
     return best
+
+
+def nurbs_fit_100k_s(repeats: int = 3, config: FitConfig = FitConfig()) -> float:
+    """Best wall time (s) of ``fit_surface`` on 100k scattered noisy points (default config:
+    auto control net, here 40 x 40, one parameter correction)."""
+    return _best_fit_time_s(time.perf_counter, repeats, config)
 
 
 def nurbs_fit_100k_cpu_s(repeats: int = 3, config: FitConfig = FitConfig()) -> float:
     """Best CPU time (s, ``time.process_time``) of the same fit: its cost independent of how busy
     the machine is (the wall figure above also includes waiting for a shared core)."""
-    X = benchmark_cloud(100_000)
-    fit_surface(X[:5000], config)
-    best = float("inf")
-    for _ in range(repeats):
-        t = time.process_time()
-        fit_surface(X, config)
-        best = min(best, time.process_time() - t)
-    return best
+    return _best_fit_time_s(time.process_time, repeats, config)

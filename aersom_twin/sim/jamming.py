@@ -175,20 +175,23 @@ class StiffeningLayer:
                 self.rest_x += gravity_qfrc[self.dadr_x] / kx
                 self.rest_y += gravity_qfrc[self.dadr_y] / ky
         else:
-            self.rest_x[:] = 0.0
-            self.rest_y[:] = 0.0
-            self.rest_a[:] = 0.0
-        self._apply_rest()
-        self._apply_gains()
-        self.update(qpos)
+            self._clear_rest()
+        self._refresh(qpos)
 
     def set_has_layer(self, has_layer: bool, qpos: np.ndarray) -> None:
         """Switch between the arm without a stiffening layer and with one (unjammed)."""
         self.has_layer = bool(has_layer)
         self.jammed = False
+        self._clear_rest()
+        self._refresh(qpos)
+
+    def _clear_rest(self) -> None:
         self.rest_x[:] = 0.0
         self.rest_y[:] = 0.0
         self.rest_a[:] = 0.0
+
+    def _refresh(self, qpos: np.ndarray) -> None:
+        """Push rest shape and gains into the model, then the stiffness state for ``qpos``."""
         self._apply_rest()
         self._apply_gains()
         self.update(qpos)
@@ -204,9 +207,7 @@ class StiffeningLayer:
     def reset(self, has_layer: bool, jammed: bool) -> None:
         self.has_layer = bool(has_layer)
         self.jammed = bool(jammed) and self.has_layer
-        self.rest_x[:] = 0.0
-        self.rest_y[:] = 0.0
-        self.rest_a[:] = 0.0
+        self._clear_rest()
         self._apply_rest()
         self._apply_gains()
 
