@@ -285,8 +285,17 @@ class SimArmParams:
     rotary_damping_Nms_rad: float = 0.5
     rotary_armature_kgm2: float = 0.05  # assumed: XH540 rotor inertia reflected through 1:5
     rotary_friction_Nm: float = 0.2
+    # Coulomb friction regularised linearly below this speed (explicit at 1 kHz: the slope
+    # 0.2 N m / 0.01 rad/s = 20 N m s/rad stays far inside dt * slope / I < 2 for I ~ 0.1 kg m^2)
+    rotary_friction_regularization_rad_s: float = 0.01
     gripper_kp_N_m: float = 2000.0  # assumed: XC330 position loop stiffness at the finger
     gripper_force_max_n: float = 15.0  # assumed: XC330-T288 0.92 N m on a ~25 mm finger lever / 2.5 safety
+    # assumed: the rack-and-pinion between the fingers as a spring-damper (a small servo gripper's
+    # gear train yields ~0.4 mm when one finger is blocked at full force: F_max / 2k); its mode
+    # (two ~28 g fingers incl. armature) stays at omega dt ~1.2 at 1 kHz, damped near critical
+    gripper_sync_stiffness_N_m: float = 20000.0
+    gripper_sync_damping_Ns_m: float = 30.0
+    gripper_stop_beyond_travel_m: float = 0.002  # assumed: finger stops 2 mm past the servo's travel
     spindle_kv_Nms_rad: float = 0.1  # assumed: velocity loop of the spindle servo
 
 

@@ -154,6 +154,28 @@ def test_jamming_stiffens_and_holds_shape():
     assert released < 0.3 * bent
 
 
+@pytest.mark.parametrize("jammed", [False, True])
+def test_layer_stiffness_refresh_fast_path_matches_elementwise(jammed):
+    """The (n, 2)-view refresh (hardening unjammed, softening jammed) equals the per-joint form."""
+    tw = Twin(TwinConfig(model=ModelConfig(end_effector="none"), on_stand=True))
+    tw.reset(0, jammed=jammed)
+    lay, m = tw.layer, tw.model
+    assert (lay.stiffness.hardening_rad > 0) != jammed
+    q = tw.data.qpos.copy()
+    q[lay.qadr_x] += np.random.default_rng(1).normal(0, 0.1, lay.n_seg)
+    q[lay.qadr_y] -= np.random.default_rng(2).normal(0, 0.1, lay.n_seg)
+    lay.update(q)  # contiguous: the fast path
+    fast = m.jnt_stiffness.copy()
+    m.jnt_stiffness[lay.jnt_x] = 0.0
+    m.jnt_stiffness[lay.jnt_y] = 0.0
+    lay.update(np.repeat(q, 2)[::2])  # same values, strided: the per-joint path
+    slow = m.jnt_stiffness.copy()
+    assert np.array_equal(fast, slow) and np.all(slow[lay.jnt_y] > 0)
+    k0 = lay._directional()[0]
+    k_x = fast[lay.jnt_x]
+    assert np.all(k_x > k0) if not jammed else np.all(k_x < k0)  # hardens / softens away from rest
+
+
 def test_disturbance_and_stand(twin):
     twin.reset(0, on_stand=True)
     twin.add_disturbance(ExternalForce(force_I_n=np.array([20.0, 0, 0]), point_B_m=np.array([0, 0.3, -0.32]), start_s=0.1, duration_s=0.3))
@@ -290,3 +312,42 @@ def test_bench_push_and_load_match_paper():
     assert f == pytest.approx(1.491, rel=0.15)
     diff = load_test(0.15, False)["droop_mm"] - load_test(0.15, True)["droop_mm"]
     assert diff == pytest.approx(16.0, rel=0.25)
+
+
+def test_pneumatics_settled_chambers_skip_exactly():
+    """Vented / fully evacuated chambers reach their target exactly and then reuse the hysteresis
+    output, which is what a full evaluation of the (idempotent) play operators gives."""
+    import copy
+
+    plant = PneumaticsPlant()
+    cmd = np.array([-60.0, 0.0, -60.0])
+    for _ in range(8000):
+        plant.step(1e-3, cmd, plant.p_chamber_kpa, jam=False)
+    assert plant.p_chamber_kpa.tolist() == [-60.0, 0.0, -60.0]
+    settled = plant.effective_kpa
+    assert settled[0] < 0.0 and settled[1] == 0.0
+    full = copy.deepcopy(plant.hysteresis).update(plant.p_chamber_kpa)
+    assert np.array_equal(plant.step(1e-3, cmd, plant.p_chamber_kpa, jam=False), full)
+    # a new command leaves the settled state within one PWM period
+    for _ in range(25):
+        out = plant.step(1e-3, np.zeros(3), plant.p_chamber_kpa, jam=False)
+    assert plant.p_chamber_kpa[0] > -60.0 and out[0] != settled[0]
+
+
+def test_free_flight_solves_no_constraints_and_fingers_stay_coupled():
+    """In the air nothing touches anything: no constraint rows (gripper coupling and gear friction
+    are passive forces), and the rack-and-pinion keeps the fingers symmetric."""
+    from aersom_twin.control.flight import FlightController, FlightControllerConfig
+    from aersom_twin.interfaces import FlightReference
+
+    tw = Twin(TwinConfig(model=ModelConfig(end_effector="gripper"), p_IB0_m=(0.0, 0.0, 1.5)))
+    tw.reset(0, rotor_speed_rad_s=tw.hover_rotor_speeds())
+    tw.set_loops(flight=FlightController(FlightControllerConfig()))
+    tw.set_flight_reference(FlightReference(p_IB_d=np.array([0.0, 0.0, 1.5])))
+    tw.set_command(gripper_opening_m=0.03, eta_target_rad=0.3)
+    st = tw.step(1.5)
+    assert tw.data.nefc == 0
+    ql = tw.data.qpos[tw.model.jnt_qposadr[tw.model.joint("gripper_finger_left").id]]
+    qr = tw.data.qpos[tw.model.jnt_qposadr[tw.model.joint("gripper_finger_right").id]]
+    assert abs(ql - qr) < 1e-4 and st.gripper_opening_m == pytest.approx(0.03, abs=5e-4)
+    assert not tw.warnings()

@@ -119,6 +119,8 @@ class StiffeningLayer:
         m.dof_damping[self.dadr_a] = s.axial_damping_Ns_m
         self._k_xy = np.array([self._kx, self._ky])
         self._qc = s.hardening_rad
+        self._kf = min(self.params.unjammed.bend_straight_Nm_rad, self._kx, self._ky)
+        self._dk_xy = self._k_xy - self._kf  # softening: k_f + (k - k_f) / (1 + dq^2)
 
     def update(self, qpos: np.ndarray) -> None:
         """Secant hardening from the current deflection (call every physics step)."""
@@ -126,7 +128,7 @@ class StiffeningLayer:
         if not math.isfinite(qc):
             return
         m = self.model
-        if qc > 0 and self._xy is not None and qpos.ndim == 1 and qpos.flags.c_contiguous:
+        if self._xy is not None and qpos.ndim == 1 and qpos.flags.c_contiguous:
             # same arithmetic as below on the (n, 2) views of the x and y hinges
             qv = self._qv
             if qv is None or qv[0] is not qpos:  # (n, 2) view of this qpos array, kept while it is passed
@@ -136,7 +138,11 @@ class StiffeningLayer:
             t /= qc
             t *= t
             t += 1.0
-            t *= self._k_xy
+            if qc > 0:
+                t *= self._k_xy
+            else:
+                np.divide(self._dk_xy, t, out=t)
+                t += self._kf
             self._stiff_xy[...] = t
             return
         dx = (qpos[self.qadr_x] - self.rest_x) / qc
@@ -145,7 +151,7 @@ class StiffeningLayer:
             m.jnt_stiffness[self.jnt_x] = self._kx * (1.0 + dx * dx)
             m.jnt_stiffness[self.jnt_y] = self._ky * (1.0 + dy * dy)
         else:  # softening (jammed layers begin to slip) down to the elastomer's own stiffness
-            kf = min(self.params.unjammed.bend_straight_Nm_rad, self._kx, self._ky)
+            kf = self._kf
             m.jnt_stiffness[self.jnt_x] = kf + (self._kx - kf) / (1.0 + dx * dx)
             m.jnt_stiffness[self.jnt_y] = kf + (self._ky - kf) / (1.0 + dy * dy)
 

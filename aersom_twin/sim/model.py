@@ -182,7 +182,7 @@ def build_spec(config: ModelConfig = ModelConfig()) -> mujoco.MjSpec:
     rot.add_joint(
         name="rotary_hinge", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0],
         range=[-math.radians(mp.angle_limit_deg), math.radians(mp.angle_limit_deg)], limited=mujoco.mjtLimited.mjLIMITED_TRUE,
-        damping=sp.rotary_damping_Nms_rad, armature=sp.rotary_armature_kgm2, frictionloss=sp.rotary_friction_Nm,
+        damping=sp.rotary_damping_Nms_rad, armature=sp.rotary_armature_kgm2,  # gear friction: actuator rotary_gear_friction
     )
     # The rotating assembly totals m_m with CoM at com_M_m (straight arm, as W_m assumes); the
     # arm chain and the tool are separate bodies, the rest (gear, link, plates) is this body.
@@ -282,13 +282,22 @@ def build_spec(config: ModelConfig = ModelConfig()) -> mujoco.MjSpec:
         for side, s in (("left", 1.0), ("right", -1.0)):
             f = ee.add_body(name=f"gripper_finger_{side}", pos=[0, 0, 0.036])
             _inertial(f, m_ee * 0.15, (2e-6, 2e-6, 2e-6), ipos=(s * 0.02, 0, 0.02))
-            f.add_joint(name=f"gripper_finger_{side}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[s, 0, 0], range=[0.0, half],
+            # the mechanical stop lies past the servo's travel: an open gripper does not sit on its stop
+            f.add_joint(name=f"gripper_finger_{side}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[s, 0, 0],
+                        range=[0.0, half + sp.gripper_stop_beyond_travel_m],
                         limited=mujoco.mjtLimited.mjLIMITED_TRUE, damping=2.0, armature=0.01)
             # finger inner face at x = s*(joint + 0.003) when joint = half the opening
             _geom(f, f"gripper_finger_{side}_pad", mujoco.mjtGeom.mjGEOM_BOX, (0.004, 0.012, 0.022), pos=(s * 0.004, 0, 0.022),
                   rgba=(0.85, 0.85, 0.9, 1), coll=_ROBOT, friction=[1.2, 0.01, 0.0001])
-        spec.add_equality(name="gripper_sync", type=mujoco.mjtEq.mjEQ_JOINT, name1="gripper_finger_left", name2="gripper_finger_right",
-                          data=[0, 1, 0, 0, 0] + [0] * 7)
+        # one servo drives both fingers through a rack and pinion: the servo acts on their mean
+        # (half the opening) and the gear train is a stiff spring-damper between them (a passive
+        # tendon, no constraint row: free flight then solves no constraints at all)
+        half_opening = spec.add_tendon(name="gripper_half_opening")
+        sync = spec.add_tendon(name="gripper_sync", stiffness=sp.gripper_sync_stiffness_N_m, damping=sp.gripper_sync_damping_Ns_m)
+        sync.springlength = [0.0, 0.0]
+        for side, c in (("left", 1.0), ("right", -1.0)):
+            half_opening.wrap_joint(f"gripper_finger_{side}", 0.5)
+            sync.wrap_joint(f"gripper_finger_{side}", c)
         ee.add_site(name="ee", pos=[0, 0, 0.06], size=[0.005, 0, 0])
     elif config.end_effector == "camera":
         _geom(ee, "camera_probe_body", mujoco.mjtGeom.mjGEOM_BOX, (0.02, 0.02, 0.02), pos=(0, 0, 0.036), rgba=(0.1, 0.1, 0.1, 1), coll=_ROBOT)
@@ -318,13 +327,18 @@ def build_spec(config: ModelConfig = ModelConfig()) -> mujoco.MjSpec:
     a.gear = [mp.gear_ratio, 0, 0, 0, 0, 0]  # servo torque through the 1:5 gear
     a.ctrlrange = [-mp.servo_stall_torque_Nm, mp.servo_stall_torque_Nm]
     a.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+    # Coulomb friction of the gear and bearings, computed by the plant (sim/servo.py) instead of a
+    # frictionloss constraint row, so free flight solves no constraints
+    a = spec.add_actuator(name="rotary_gear_friction", target="rotary_hinge", trntype=mujoco.mjtTrn.mjTRN_JOINT)
+    a.ctrlrange = [-sp.rotary_friction_Nm, sp.rotary_friction_Nm]
+    a.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
     if config.arm_type == "soft":
         for i in range(3):
             a = spec.add_actuator(name=f"chamber{i + 1}_force", target=f"chamber{i + 1}", trntype=mujoco.mjtTrn.mjTRN_TENDON)
             a.ctrlrange = [-sp.chamber_force_max_n * 1.5, 0.0]  # pull only (vacuum shortens the bellows)
             a.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
     if config.end_effector == "gripper":
-        a = spec.add_actuator(name="gripper_servo", target="gripper_finger_left", trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        a = spec.add_actuator(name="gripper_servo", target="gripper_half_opening", trntype=mujoco.mjtTrn.mjTRN_TENDON)
         a.set_to_position(kp=sp.gripper_kp_N_m)
         a.ctrlrange = [0.0, ep.gripper_opening_max_m / 2]
         a.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE

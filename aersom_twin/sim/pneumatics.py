@@ -110,6 +110,10 @@ class BellowsHysteresis:
         return out
 
 
+# a chamber within this of its valve's target (1 mPa, 1e-4 of the sensor's resolution) is there
+SETTLED_KPA = 1e-6
+
+
 class PneumaticsPlant:
     """Three chamber circuits and the stiffening-layer circuit (u_s).
 
@@ -134,6 +138,7 @@ class PneumaticsPlant:
         self._von = (False, False, False)
         self._on_until = [0.0, 0.0, 0.0]
         self._p = [0.0, 0.0, 0.0]
+        self._hyst_in = None  # the chamber pressures the hysteresis state last saw
         self.layer_valve_on = False
         self.duty = np.zeros(3)
         self._pwm_phase_s = 0.0
@@ -184,12 +189,19 @@ class PneumaticsPlant:
         for on, p in zip(von, self._p):
             target = pump if on else 0.0
             p = target + (p - target) * (a_on if on else a_off)
+            if -SETTLED_KPA < p - target < SETTLED_KPA:  # arrived: the decay would only crawl in the last digits
+                p = target
             ps.append(min(max(p, lo), hi))
-        self._p = ps
-        self.p_chamber_kpa = self._p_arr = np.array(ps)
         self.layer_valve_on = bool(jam)
         lt = pp.pump_vacuum_kpa if jam else 0.0
         self.p_layer_kpa = lt + (self.p_layer_kpa - lt) * (self._a_lon if jam else self._a_loff)
+        if ps == self._p and self._hyst_in == ps:
+            # settled (vented or fully evacuated, valves steady): the play operators are idempotent
+            # for a repeated input, so the hysteresis output is the last one, exactly
+            return self.effective_kpa
+        self._p = ps
+        self.p_chamber_kpa = self._p_arr = np.array(ps)
+        self._hyst_in = ps
         self.effective_kpa = np.array(self.hysteresis.update_floats(ps))
         return self.effective_kpa
 

@@ -59,4 +59,11 @@ class ServoModel:
         return min(max(tau_servo, -limit), limit)
 
 
-__all__ = ["ServoModel"]
+def gear_friction_Nm(qd_rad_s: float, friction_Nm: float, regularization_rad_s: float) -> float:
+    """Joint-side Coulomb friction of the gear train, opposing the joint speed, linear below
+    ``regularization_rad_s`` (a stiff viscous band that holds the joint like stiction does)."""
+    s = qd_rad_s / regularization_rad_s
+    return -friction_Nm * (1.0 if s > 1.0 else -1.0 if s < -1.0 else s)
+
+
+__all__ = ["ServoModel", "gear_friction_Nm"]

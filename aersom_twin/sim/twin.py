@@ -36,7 +36,7 @@ from aersom_twin.params import (
 from aersom_twin.sim.jamming import StiffeningLayer, _as_slice
 from aersom_twin.sim.model import ModelConfig, build_model
 from aersom_twin.sim.pneumatics import PneumaticsPlant, sense_pressure
-from aersom_twin.sim.servo import ServoModel
+from aersom_twin.sim.servo import ServoModel, gear_friction_Nm
 from aersom_twin.vehicle import Allocation
 
 ENCODER_TICKS_PER_REV = 4096  # Dynamixel XH540 absolute encoder
@@ -143,6 +143,9 @@ class Twin:
         self._dadr_rot = m.jnt_dofadr[self._jnt_rot]
         self._act_rotor = _as_slice([m.actuator(f"rotor{j + 1}_thrust").id for j in range(6)])
         self._act_servo = m.actuator("rotary_servo").id
+        self._act_friction = m.actuator("rotary_gear_friction").id
+        sp = config.model.sim_arm
+        self._friction_Nm, self._friction_reg = sp.rotary_friction_Nm, sp.rotary_friction_regularization_rad_s
         self._act_chamber = _as_slice([m.actuator(f"chamber{i + 1}_force").id for i in range(3)]) if self.soft else None
         self._ten_chamber = _as_slice([m.tendon(f"chamber{i + 1}").id for i in range(3)]) if self.soft else None
         ee = config.model.end_effector
@@ -172,6 +175,7 @@ class Twin:
         self._xpos, self._xquat = d.xpos, d.xquat
         self._body_names: list[tuple[str, int]] | None = None
         self._qadr_grip = int(m.jnt_qposadr[self._jnt_grip]) if self._jnt_grip is not None else None
+        self._qadr_grip_r = int(m.jnt_qposadr[m.joint("gripper_finger_right").id]) if self._jnt_grip is not None else None
         self._qadr_spindle = int(m.jnt_qposadr[self._jnt_spindle]) if self._jnt_spindle is not None else None
         self._jam_on_kpa, self._jam_off_kpa = config.pneumatics.jam_on_kpa, config.pneumatics.jam_off_kpa
         self.reset(0)
@@ -497,7 +501,9 @@ class Twin:
         om *= self._motor_a
         om += w_cmd
         ctrl = self._ctrl
-        ctrl[self._act_servo] = self.servo.torque(cmd.eta_target_rad, float(qpos[self._qadr_rot]), float(self._qvel[self._dadr_rot]), dt)
+        qd_rot = float(self._qvel[self._dadr_rot])
+        ctrl[self._act_servo] = self.servo.torque(cmd.eta_target_rad, float(qpos[self._qadr_rot]), qd_rot, dt)
+        ctrl[self._act_friction] = gear_friction_Nm(qd_rot, self._friction_Nm, self._friction_reg)
         self._apply_controls()
         if self._xfrc_dirty or self._tip_force_on or self._disturbances:
             self._apply_disturbances()
@@ -590,7 +596,7 @@ class Twin:
             contact_force_I_n=self._ee_contact_force_I() if d.ncon else np.zeros(3),
             external_wrench_B=self._ext_wrench_B.copy(),
             jammed=bool(self.layer.jammed) if self.layer is not None else False,
-            gripper_opening_m=float(2 * qpos[self._qadr_grip]) if self._jnt_grip is not None else 0.0,
+            gripper_opening_m=float(qpos[self._qadr_grip] + qpos[self._qadr_grip_r]) if self._jnt_grip is not None else 0.0,
             spindle_angle_rad=float(qpos[self._qadr_spindle]) if sp is not None else 0.0,
             on_stand=self.on_stand,
         )
