@@ -17,8 +17,11 @@ Pieces other tools reuse:
 from __future__ import annotations
 
 import math
+import multiprocessing
+import os
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -271,7 +274,15 @@ def _settle_time_s(run: dict, tol_m: float = 0.02) -> float | None:
     return round(float(t[out[-1] + 1]), 3)
 
 
-def run(seed: int = 0) -> dict:
+def _fly_variant(job: tuple[str, RobustFlightSchedule, FlightControllerConfig, int]) -> tuple[str, dict]:
+    name, sched, cfg, seed = job
+    print(f"robust-flight: flying {name} ...", file=sys.stderr, flush=True)
+    return name, fly(sched, cfg, seed)
+
+
+def run(seed: int = 0, workers: int | None = None) -> dict:
+    """The test and its ablations (same seed, same pulls). The flights are independent, so they
+    fly in ``workers`` processes (default: one per CPU core, at most one per flight)."""
     sched = robust_flight_schedule(np.random.default_rng(seed))
     variants = {
         "twin": FlightControllerConfig(),
@@ -279,12 +290,18 @@ def run(seed: int = 0) -> dict:
         "no_coupling_model": FlightControllerConfig(use_coupling_model=False),
         "quasi_static_coupling": FlightControllerConfig(coupling_dynamic_terms=False),
     }
-    runs, tables = {}, {}
-    for name, cfg in variants.items():
-        print(f"robust-flight: flying {name} ...", file=sys.stderr, flush=True)
-        r = fly(sched, cfg, seed)
-        runs[name] = r
-        tables[name] = table_exp1(r["t_s"], r["e_p_I_m"], r["e_rpy_rad"]) if r["diverged"] is None else None
+    jobs = [(name, sched, cfg, seed) for name, cfg in variants.items()]
+    n_workers = min(len(jobs), workers if workers is not None else (os.cpu_count() or 1))
+    t_wall = time.perf_counter()
+    if n_workers > 1:
+        with ProcessPoolExecutor(n_workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            runs = dict(pool.map(_fly_variant, jobs))
+    else:
+        runs = dict(map(_fly_variant, jobs))
+    wall_all = time.perf_counter() - t_wall
+    tables = {
+        name: table_exp1(r["t_s"], r["e_p_I_m"], r["e_rpy_rad"]) if r["diverged"] is None else None for name, r in runs.items()
+    }
     main = runs["twin"]
     return {
         "experiment": "robust-flight",
@@ -298,7 +315,10 @@ def run(seed: int = 0) -> dict:
         "estimator": _estimator_figures(main, INTERVALS_S["IV"]),
         "settle_time_2cm_s": _settle_time_s(main),
         "diverged": main["diverged"],
-        "realtime_factor": round(main["sim_s"] / main["wall_s"], 2),
+        "realtime_factor": round(main["sim_s"] / main["wall_s"], 2),  # the test flight alone
+        # all flights (test + ablations) of this command: simulated seconds per wall second
+        "experiment_realtime_factor": round(sum(r["sim_s"] for r in runs.values()) / wall_all, 2),
+        "workers": n_workers,
         # CPU time of this process: the machine is shared, wall time depends on the others' load
         "realtime_factor_cpu": round(main["sim_s"] / max(main["cpu_s"], 1e-9), 2),
         "pulls": [
@@ -360,7 +380,8 @@ def render(report: dict) -> str:
     )
     lines.append(
         f"settled within 2 cm at {report['settle_time_2cm_s']} s; real-time factor {report['realtime_factor']}x "
-        f"(CPU {report.get('realtime_factor_cpu', float('nan'))}x)"
+        f"(CPU {report.get('realtime_factor_cpu', float('nan'))}x); all {len(report['ablation']) + 1} flights "
+        f"{report.get('experiment_realtime_factor', float('nan'))}x on {report.get('workers', 1)} worker(s)"
     )
     lines += [f"  [{'ok' if v else 'FAIL'}] {k}" for k, v in checks(report).items()]
     return "\n".join(lines)
