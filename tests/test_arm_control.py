@@ -75,8 +75,36 @@ def test_value_table_save_load(tmp_path):
     for name in ("v.json", "v.npz"):
         agent.save(tmp_path / name)
         np.testing.assert_array_equal(SarsaAgent.load_values(tmp_path / name), agent.V)
+        # a loaded table replaces the prior of a fresh agent
+        np.testing.assert_array_equal(SarsaAgent(values=SarsaAgent.load_values(tmp_path / name)).V, agent.V)
     with pytest.raises(ValueError):
         agent.save(tmp_path / "v.txt")
+
+
+def test_prior_sets_the_initial_greedy_choice_and_learning_can_overturn_it():
+    agent = SarsaAgent()
+    # designed prior: soft A1 far from the reference, stiff A3 within +-2 mm
+    assert [agent.greedy(s) for s in range(7)] == [0, 0, 2, 2, 2, 0, 0]
+    np.testing.assert_array_equal(SarsaAgent(SarsaConfig(prior=((0.0,) * 4,) * 7)).V, np.zeros((7, 4)))
+    # S3 (index 2): the soft A2 earns S4's reward on each visit, the stiff A3 the reward of S1
+    for _ in range(50):
+        agent.update(2, 1, 3, 3)
+        agent.update(2, 2, 0, 0)
+    assert agent.greedy(2) == 1
+    with pytest.raises(ValueError):
+        SarsaConfig(prior=((0.0,) * 4,) * 6)
+
+
+def test_default_actions_are_soft_far_and_stiff_near():
+    cfg = ArmControllerConfig()
+    a = cfg.actions
+    # every action the greedy branch may take at 2-8 mm stays at or below ~0.3 kPa/mm
+    for e in (2.5, 5.0, 8.0):
+        assert max(proportional_gain(e, a[i]) for i in ALLOWED_ACTIONS[5]) <= 0.32
+    for e in (10.0, 50.0):
+        assert proportional_gain(e, a[0]) <= 0.37
+    # the prior's choice inside +-2 mm is at least twice the fixed-gain baseline's 0.3
+    assert proportional_gain(0.6, a[SarsaAgent().greedy(4)]) >= 0.6
 
 
 def test_exponential_gain_eq_4():

@@ -33,15 +33,30 @@ PID with ``k_p_fixed`` and no feedforward. Only the k_p adaptation differs.
 
 Actions (designed; the paper gives none), [k_p0, lambda_1, lambda_2, lambda_3] with lambda_3 in
 mm: each is a gain curve rising from k_p0 near zero error to k_p0 + lambda_1 e^lambda_2 at large
-error, with the knee at |e| ~ lambda_3. With the shaped reference and the led feedforward moving
-the arm, the feedback only corrects the residual (feedforward model error, gravity, hysteresis
-left over: a few mm), so the curves are moderate: A1 (S1/S7 only, option in S2/S6) rises to
-0.40 kPa/mm at 5 mm and 0.54 at 10 mm; A2 0.26 at 2 mm, 0.40 at 5 mm; A3 0.14 at 0.5 mm, 0.27 at
-2 mm; A4, the gentlest (allowed only in S4, +-0.5 mm), 0.05-0.09 so the 0.3 mm tip-sensor noise
-is not fed back at full gain. The learned choice in S2..S6 trades approach speed against
-overshoot. An earlier, steeper set (A1 4.1 kPa/mm at 10 mm) made the arm overshoot by tens of
-mm after a target switch on the twin (the unjammed arm swings at ~2 Hz behind the valve and
-motion-capture lag; a fixed k_p of ~1 kPa/mm limit-cycles).
+error, with the knee at |e| ~ lambda_3. Why the design is *soft far, stiff near*: every mode tracks
+the same shaped reference, and the led feedforward moves the arm faster than that reference (on
+the ablation bench the tip is within ~10 mm of a new target after 0.3 s while the reference's
+kinematic tip is still ~50 mm away), so in the transition the length error to the reference is
+2-8 mm (S2/S6) with the arm *ahead*: feedback there pulls the arm back and, through the valve
+lag, rings the ~2 Hz swing mode (the tip rebound after a switch). The RMS error is ~97 % the first
+0.3 s after a switch (pneumatic lag, the same for every gain) plus that rebound; the settling time
+is the tail, where the arm lags the converging reference by ~0.5-2 mm (S3/S5). A fixed k_p trades
+the two (ablation scan: 0.05 kPa/mm -> lowest RMS, slowest settling; 0.8 -> fastest settling,
+highest RMS); the old action set (0.26-0.54 kPa/mm in S2/S6, 0.1-0.27 near zero) had the trade
+the wrong way round and lost to the fixed 0.3 on RMS. A piecewise scan on seeds 0-2 (S2/S6 gain x
+S3/S5 gain x S4 gain) put the useful schedule at ~0.3 in S1/S2/S6/S7 and ~0.6-0.9 in S3..S5:
+
+* A1 (S1/S7 only; S2/S6 preferred): 0.29 kPa/mm at 4 mm, 0.32 at 8 mm, 0.34 at 20 mm;
+* A2 (S2/S6 and S3/S5 alternative, soft): 0.22 at 1 mm, 0.25 at 2 mm, 0.29 at 5 mm, 0.30 at 8 mm;
+* A3 (S3/S5 preferred, S4 alternative, stiff): 0.57 at 0.25 mm, 0.70 at 0.5 mm, 0.84 at 1 mm, 0.93 at 2 mm;
+* A4 (S4): the same curve as A3 (a gentler S4 gain, 0.45-0.52 kPa/mm, settled 0.12-0.15 s
+  slower on seeds 1 and 2 for ~0.02 mm less RMS).
+
+Which action each state keeps comes from the value table's designed prior (``_sarsa``): the
+one-step Sarsa update cannot tell the two allowed actions apart on this plant. The stiff curve
+only acts inside +-2 mm of the reference (a fixed 0.8 kPa/mm rebounds by ~30 mm after a switch;
+an earlier scan without reference shaping oscillated from ~0.9). An earlier, steeper set (A1 4.1 kPa/mm at 10 mm) made the arm
+overshoot by tens of mm after a target switch.
 Values in ``DEFAULT_ACTIONS``.
 
 numpy only (+ arm kinematics, params, interfaces).
@@ -64,10 +79,10 @@ MODES = ("rl_adaptive", "pid_eupi", "pid")
 
 # [k_p0 (kPa/mm), lambda_1 (kPa/mm), lambda_2 (-), lambda_3 (mm)]
 DEFAULT_ACTIONS: tuple[tuple[float, float, float, float], ...] = (
-    (0.1, 0.6, 0.1, 4.0),  # A1: 0.19 kPa/mm at 2 mm, 0.40 at 5 mm, 0.54 at 10 mm, 0.76 at infinity
-    (0.1, 0.4, 0.1, 2.0),  # A2: 0.26 at 2 mm, 0.40 at 5 mm, 0.46 at 10 mm
-    (0.1, 0.25, 0.1, 1.0),  # A3: 0.14 at 0.5 mm, 0.20 at 1 mm, 0.27 at 2 mm
-    (0.05, 0.1, 0.1, 0.5),  # A4 gentlest, for the +-0.5 mm band: 0.07 at 0.25 mm, 0.09 at 0.5 mm
+    (0.25, 0.1, 0.1, 4.0),  # A1 soft, far: 0.29 kPa/mm at 4 mm, 0.32 at 8 mm, 0.36 at infinity
+    (0.2, 0.12, 0.1, 2.0),  # A2 soft: 0.25 at 2 mm, 0.29 at 5 mm, 0.30 at 8 mm
+    (0.5, 0.5, 0.1, 0.5),  # A3 stiff, near: 0.70 at 0.5 mm, 0.84 at 1 mm, 0.93 at 2 mm
+    (0.5, 0.5, 0.1, 0.5),  # A4 = A3 (a gentler S4 gain was no better on the twin, module docstring)
 )
 
 

@@ -18,8 +18,20 @@ Reward table (designed; the paper gives none). Rows are states, columns actions:
     + 1 for A4 in S4 (the gentlest gain while inside the +-0.5 mm band: least noise injection)
     - 2 for an action outside the state's allowed set (only reachable by the epsilon branch)
 
-so the return is dominated by how fast the error reaches and stays in S4, which is what the
-learned choice between the two allowed gains of each state should trade off.
+so the return is dominated by how fast the error reaches and stays in S4.
+
+What this learning can and cannot tell apart (measured on the twin, ``experiments.arm_ablation``):
+Eq.ArmControl.8 credits V(S, A) with the reward of the *next* pair R(S', A'), and A' is the
+policy's choice in S', not a function of A, so an action-dependent reward term does not rank the
+two actions of a state; only their effect on the next state does. At 20 Hz that effect is
+nearly nil (a gain change needs ~0.25 s, the chambers' evacuation lag, to move the length), so
+the value of the action the greedy branch already takes climbs with every visit while the other
+one is only updated by the epsilon branch: the initial table decides which action a state keeps
+(with V = 0 and ties to the first, S3/S5 kept the soft A2 on every seed tried). The initial table
+is therefore a designed prior, ``DEFAULT_PRIOR``: +10 (one step's reward in S4, small next to the
+~60-70 the visited entries reach after training) on the action the gain design below prefers:
+A1 in S1/S2/S6/S7, A3 in S3/S4/S5. Learning still updates every entry and can overturn a prior
+where the other action earns more; it is not what picks the gain schedule.
 
 numpy only. The value table saves to / loads from ``.npz`` or ``.json``.
 """
@@ -39,6 +51,18 @@ N_ACTIONS = 4
 
 # Eq.ArmControl.7: allowed action indices per state index
 ALLOWED_ACTIONS: tuple[tuple[int, ...], ...] = ((0,), (0, 1), (1, 2), (2, 3), (1, 2), (0, 1), (0,))
+
+
+# designed prior of V (module docstring): +10 on A1 in S1, S2, S6, S7 and on A3 in S3, S4, S5
+DEFAULT_PRIOR: tuple[tuple[float, ...], ...] = (
+    (10.0, 0.0, 0.0, 0.0),
+    (10.0, 0.0, 0.0, 0.0),
+    (0.0, 0.0, 10.0, 0.0),
+    (0.0, 0.0, 10.0, 0.0),
+    (0.0, 0.0, 10.0, 0.0),
+    (10.0, 0.0, 0.0, 0.0),
+    (10.0, 0.0, 0.0, 0.0),
+)
 
 
 def default_reward_table() -> np.ndarray:
@@ -94,6 +118,9 @@ class SarsaConfig:
     epsilon: float = 0.05
     reward: tuple[tuple[float, ...], ...] = field(default_factory=lambda: tuple(map(tuple, default_reward_table())))
     state_edges_mm: tuple[float, ...] = ARM_CONTROL.state_edges_mm
+    # the initial value table of a fresh agent: a designed prior, since the one-step update cannot
+    # rank the two actions of a state on this plant (module docstring); all zeros for none
+    prior: tuple[tuple[float, ...], ...] = DEFAULT_PRIOR
 
     def __post_init__(self) -> None:
         if not 0.0 < self.beta <= 1.0:
@@ -104,6 +131,8 @@ class SarsaConfig:
             raise ValueError("epsilon must be in [0, 1)")
         if np.shape(self.reward) != (N_STATES, N_ACTIONS):
             raise ValueError(f"reward table must be {N_STATES}x{N_ACTIONS}")
+        if np.shape(self.prior) != (N_STATES, N_ACTIONS) or not np.all(np.isfinite(self.prior)):
+            raise ValueError(f"prior value table must be a finite {N_STATES}x{N_ACTIONS} table")
 
 
 class SarsaAgent:
@@ -112,7 +141,7 @@ class SarsaAgent:
     def __init__(self, config: SarsaConfig = SarsaConfig(), values: np.ndarray | None = None) -> None:
         self.config = config
         self.R = np.array(config.reward, float)
-        self.V = np.zeros((N_STATES, N_ACTIONS)) if values is None else np.array(values, float)
+        self.V = np.array(config.prior if values is None else values, float)
         if self.V.shape != (N_STATES, N_ACTIONS):
             raise ValueError(f"value table must be {N_STATES}x{N_ACTIONS}, got {self.V.shape}")
         self.n_updates = 0
