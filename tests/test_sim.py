@@ -324,7 +324,7 @@ def test_pneumatics_settled_chambers_skip_exactly():
     for _ in range(8000):
         plant.step(1e-3, cmd, plant.p_chamber_kpa, jam=False)
     assert plant.p_chamber_kpa.tolist() == [-60.0, 0.0, -60.0]
-    settled = plant.effective_kpa
+    settled = plant.effective_kpa.copy()
     assert settled[0] < 0.0 and settled[1] == 0.0
     full = copy.deepcopy(plant.hysteresis).update(plant.p_chamber_kpa)
     assert np.array_equal(plant.step(1e-3, cmd, plant.p_chamber_kpa, jam=False), full)

@@ -19,6 +19,7 @@ import mujoco
 import numpy as np
 
 from aersom_twin.params import SIM_ARM, LayerStiffness, SimArmParams
+from aersom_twin.sim import _kernels as _k
 
 LAYER_CONFIGS = ("none", "unjammed", "jammed")
 
@@ -71,6 +72,9 @@ class StiffeningLayer:
             j0 = self.jnt_x.start
             self._stiff_xy = model.jnt_stiffness[j0:j0 + 3 * n].reshape(n, 3)[:, :2]
         self.jammed = False
+        self._rest_xy = np.zeros((n, 2))
+        self._k_xy = np.zeros(2)
+        self._dk_xy = np.zeros(2)
         self._apply_rest()
         self._apply_gains()
 
@@ -105,7 +109,8 @@ class StiffeningLayer:
         m.qpos_spring[self.qadr_x] = self.rest_x
         m.qpos_spring[self.qadr_y] = self.rest_y
         m.qpos_spring[self.qadr_a] = self.rest_a
-        self._rest_xy = np.column_stack([self.rest_x, self.rest_y])
+        self._rest_xy[:, 0] = self.rest_x  # in place: the compiled twin loop holds these arrays
+        self._rest_xy[:, 1] = self.rest_y
 
     def _apply_gains(self) -> None:
         s = self.stiffness
@@ -117,10 +122,20 @@ class StiffeningLayer:
         m.dof_damping[self.dadr_x] = s.bend_damping_Nms_rad
         m.dof_damping[self.dadr_y] = s.bend_damping_Nms_rad
         m.dof_damping[self.dadr_a] = s.axial_damping_Ns_m
-        self._k_xy = np.array([self._kx, self._ky])
+        self._k_xy[:] = (self._kx, self._ky)
         self._qc = s.hardening_rad
         self._kf = min(self.params.unjammed.bend_straight_Nm_rad, self._kx, self._ky)
-        self._dk_xy = self._k_xy - self._kf  # softening: k_f + (k - k_f) / (1 + dq^2)
+        np.subtract(self._k_xy, self._kf, out=self._dk_xy)  # softening: k_f + (k - k_f) / (1 + dq^2)
+
+    def qpos_xy_view(self, qpos: np.ndarray) -> np.ndarray | None:
+        """(n, 2) view of the x and y hinge angles in ``qpos`` (None for a layout without one)."""
+        if self._xy is None or qpos.ndim != 1 or not qpos.flags.c_contiguous:
+            return None
+        qv = self._qv
+        if qv is None or qv[0] is not qpos:  # kept while the same qpos array is passed
+            q0 = self._xy[0]
+            qv = self._qv = (qpos, qpos[q0:q0 + 3 * self.n_seg].reshape(self.n_seg, 3)[:, :2])
+        return qv[1]
 
     def update(self, qpos: np.ndarray) -> None:
         """Secant hardening from the current deflection (call every physics step)."""
@@ -128,22 +143,9 @@ class StiffeningLayer:
         if not math.isfinite(qc):
             return
         m = self.model
-        if self._xy is not None and qpos.ndim == 1 and qpos.flags.c_contiguous:
-            # same arithmetic as below on the (n, 2) views of the x and y hinges
-            qv = self._qv
-            if qv is None or qv[0] is not qpos:  # (n, 2) view of this qpos array, kept while it is passed
-                q0 = self._xy[0]
-                qv = self._qv = (qpos, qpos[q0:q0 + 3 * self.n_seg].reshape(self.n_seg, 3)[:, :2], np.empty((self.n_seg, 2)))
-            t = np.subtract(qv[1], self._rest_xy, out=qv[2])
-            t /= qc
-            t *= t
-            t += 1.0
-            if qc > 0:
-                t *= self._k_xy
-            else:
-                np.divide(self._dk_xy, t, out=t)
-                t += self._kf
-            self._stiff_xy[...] = t
+        qv = self.qpos_xy_view(qpos)
+        if qv is not None:  # same arithmetic as below, compiled, on the (n, 2) views of the x and y hinges
+            _k.layer_refresh(qv, self._rest_xy, self._k_xy, self._dk_xy, self._kf, qc, self._stiff_xy)
             return
         dx = (qpos[self.qadr_x] - self.rest_x) / qc
         dy = (qpos[self.qadr_y] - self.rest_y) / qc

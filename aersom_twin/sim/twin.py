@@ -33,6 +33,7 @@ from aersom_twin.params import (
     MotionCaptureParams,
     PneumaticsParams,
 )
+from aersom_twin.sim import _kernels as _k
 from aersom_twin.sim.jamming import StiffeningLayer, _as_slice
 from aersom_twin.sim.model import ModelConfig, build_model
 from aersom_twin.sim.pneumatics import PneumaticsPlant, sense_pressure
@@ -56,13 +57,6 @@ def _quat_mat(q: np.ndarray) -> np.ndarray:
             [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
         ]
     )
-
-
-def _cross(a, b) -> np.ndarray:
-    """a x b of 3-vectors (numpy's cross costs ~10 us on these; same arithmetic)."""
-    a0, a1, a2 = a.tolist()
-    b0, b1, b2 = b.tolist()
-    return np.array((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0))
 
 
 class SimulationError(RuntimeError):
@@ -162,13 +156,21 @@ class Twin:
         # hot-path caches: views into MjData (stable for its lifetime) and constants
         d = self.data
         # (contiguous actuators: slices give views; otherwise write through a scratch array)
-        self._ctrl_rotor = d.ctrl[self._act_rotor] if isinstance(self._act_rotor, slice) else None
-        self._ctrl_chamber = d.ctrl[self._act_chamber] if self.soft and isinstance(self._act_chamber, slice) else None
-        self._rotor_tmp = np.zeros(6)
+        if not isinstance(self._act_rotor, slice) or (self.soft and not isinstance(self._act_chamber, slice)):
+            raise RuntimeError("the rotor and chamber actuators must be consecutive (sim/model.py builds them so)")
+        self._ctrl_rotor = d.ctrl[self._act_rotor]
+        self._ctrl_chamber = d.ctrl[self._act_chamber] if self.soft else None
+        # the compiled plant loop (sim/_kernels.py) steps MuJoCo through these pointers
+        self._m_ptr, self._d_ptr = int(m._address), int(d._address)
+        # stand-ins of the layer's arrays for an arm without one (same array layouts: no recompile)
+        self._omega = np.zeros(6)
+        self._pressure_meas = np.zeros(3)
+        self._tip_force_I = np.zeros(3)
+        self._dist_state = np.zeros(2)
+        self._ext_wrench_B = np.zeros(6)
         self._w_lo, self._w_hi = vp.rotor_speed_min_rad_s, vp.rotor_speed_max_rad_s
         self._wcmd_src = None
         self._wcmd = np.zeros(6)
-        self._body_ids: dict[str, int] = {}
         self._warn_badqacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]
         self._qpos, self._qvel, self._ctrl = d.qpos, d.qvel, d.ctrl
         self._site_xpos, self._site_xmat = d.site_xpos, d.site_xmat
@@ -178,7 +180,17 @@ class Twin:
         self._qadr_grip_r = int(m.jnt_qposadr[m.joint("gripper_finger_right").id]) if self._jnt_grip is not None else None
         self._qadr_spindle = int(m.jnt_qposadr[self._jnt_spindle]) if self._jnt_spindle is not None else None
         self._jam_on_kpa, self._jam_off_kpa = config.pneumatics.jam_on_kpa, config.pneumatics.jam_off_kpa
+        self._bind_kernel()
         self.reset(0)
+
+    @property
+    def omega(self) -> np.ndarray:
+        """Rotor speeds (6,) rad/s, the motors' state (the twin's own array)."""
+        return self._omega
+
+    @omega.setter
+    def omega(self, value: np.ndarray) -> None:
+        self._omega[:] = np.asarray(value, float)
 
     # ------------------------------------------------------------------ setup
     def _is_descendant(self, b: int, root: int) -> bool:
@@ -219,7 +231,7 @@ class Twin:
         self.command = Command(jam=jammed)
         self.flight_reference = FlightReference(p_IB_d=p.copy(), R_IB_d=rot_z(yaw))
         self.arm_target_S0_m = np.array([0.0, 0.0, cfg.model.soft_arm.length_m])
-        self.omega = np.zeros(6) if rotor_speed_rad_s is None else np.asarray(rotor_speed_rad_s, float).copy()
+        self.omega[:] = 0.0 if rotor_speed_rad_s is None else np.asarray(rotor_speed_rad_s, float)
         self._rotor_cmd_from_loop: np.ndarray | None = None
         self._chamber_cmd_from_loop: np.ndarray | None = None
         self.servo.reset(eta)
@@ -229,10 +241,10 @@ class Twin:
         if jammed:
             self.pneu.set_layer_pressure(cfg.pneumatics.pump_vacuum_kpa)
         self._disturbances: list[ExternalForce] = []
-        self._tip_force_I = np.zeros(3)
-        self._tip_force_on = False
-        self._xfrc_dirty = True
-        self._ext_wrench_B = np.zeros(6)
+        self._dist_table = np.zeros((0, _k.D_SIZE))
+        self._tip_force_I[:] = 0.0
+        self._dist_state[:] = (1.0, 0.0)  # (applied forces to clear, tip force on)
+        self._ext_wrench_B[:] = 0.0
         self._next_flight = 0.0
         self._next_arm = 0.0
         self._next_mocap = 0.0
@@ -241,13 +253,15 @@ class Twin:
         self._mocap_avail: list = []
         self._sensors_cache = None
         self._encoder_res = 2 * math.pi / ENCODER_TICKS_PER_REV / cfg.model.manipulator.gear_ratio
-        self._pressure_meas = np.zeros(3)
+        self._pressure_meas[:] = 0.0
         self._tip_meas = np.array([0.0, 0.0, cfg.model.soft_arm.length_m])
         self._warn0 = 0
         self._nstep = 0
+        self._next_check = 10
         self.set_on_stand(cfg.on_stand if on_stand is None else bool(on_stand))
         self._ctrl_cmd = None
-        self._apply_controls()
+        self._ctrl_rotor[:] = self.omega * self.omega * self._cF
+        self._apply_tool_controls(self.command)
         mujoco.mj_forward(m, d)
         self._sample_mocap(force=True)
         self._sample_pressure()
@@ -297,17 +311,25 @@ class Twin:
         if disturbance.duration_s < 0 or disturbance.ramp_s < 0:
             raise ValueError("disturbance duration_s and ramp_s must be >= 0")
         self._disturbances.append(disturbance)
+        b = self.model.body(disturbance.body).id
+        row = np.zeros(_k.D_SIZE)
+        row[[_k.D_START, _k.D_DURATION, _k.D_RAMP, _k.D_BODY]] = (disturbance.start_s, disturbance.duration_s, disturbance.ramp_s, b)
+        row[_k.D_FX:_k.D_FZ + 1] = f
+        row[_k.D_PX:_k.D_PZ + 1] = np.asarray(disturbance.point_B_m, float)
+        row[_k.D_ON_VEHICLE] = float(b == self._id_vehicle or self._is_descendant(b, self._id_vehicle))
+        self._dist_table = np.vstack([self._dist_table, row])
 
     def set_tip_force(self, force_I_n: np.ndarray) -> None:
         """A held force (3,) in I at the arm tip S1 (a hung weight, a test probe) until changed."""
         f = np.asarray(force_I_n, float)
         if f.shape != (3,) or not np.all(np.isfinite(f)):
             raise ValueError("tip force must be 3 finite numbers")
-        self._tip_force_I = f
-        self._tip_force_on = bool(np.any(f))
+        self._tip_force_I[:] = f
+        self._dist_state[1] = float(np.any(f))
 
     def clear_disturbances(self) -> None:
         self._disturbances = []
+        self._dist_table = np.zeros((0, _k.D_SIZE))
 
     def set_on_stand(self, on_stand: bool) -> None:
         """Weld the vehicle to the test stand where it is now (or release it)."""
@@ -352,65 +374,13 @@ class Twin:
         """Rotor speeds (6,) rad/s from the inverse allocation of ``hover_wrench_B``."""
         return self.alloc.solve(self.hover_wrench_B()).omega_rad_s
 
-    def _apply_controls(self) -> None:
+    def _apply_tool_controls(self, cmd: Command) -> None:
         d = self.data
-        t = self._rotor_tmp
-        np.multiply(self.omega, self.omega, out=t)
-        t *= self._cF
-        if self._ctrl_rotor is not None:
-            self._ctrl_rotor[:] = t
-        else:
-            d.ctrl[self._act_rotor] = t
-        cmd = self.command
-        if cmd is self._ctrl_cmd:
-            return
         self._ctrl_cmd = cmd
         if self._act_grip is not None:
             d.ctrl[self._act_grip] = min(max(float(cmd.gripper_opening_m), 0.0), self._grip_max) / 2
         if self._act_spindle is not None:
             d.ctrl[self._act_spindle] = cmd.spindle_speed_rad_s
-
-    def _apply_disturbances(self) -> None:
-        d = self.data
-        if self._xfrc_dirty:
-            d.xfrc_applied[:] = 0.0
-            self._ext_wrench_B = np.zeros(6)
-            self._xfrc_dirty = False
-        if not self._tip_force_on:
-            t = d.time
-            for dist in self._disturbances:
-                if not (t < dist.start_s or t > dist.start_s + dist.duration_s):
-                    break
-            else:  # nothing acts now
-                return
-        self._xfrc_dirty = True
-        if self._tip_force_on:
-            b = int(self.model.site_bodyid[self._site_tip])
-            d.xfrc_applied[b, :3] += self._tip_force_I
-            d.xfrc_applied[b, 3:] += _cross(d.site_xpos[self._site_tip] - d.xipos[b], self._tip_force_I)
-        t = d.time
-        for dist in self._disturbances:
-            if t < dist.start_s or t > dist.start_s + dist.duration_s:
-                continue
-            ramp = dist.ramp_s
-            s = 1.0
-            if ramp > 0:
-                s = min(1.0, (t - dist.start_s) / ramp, (dist.start_s + dist.duration_s - t) / ramp)
-            F = s * np.asarray(dist.force_I_n, float)
-            b = self._body_ids.get(dist.body)
-            if b is None:
-                b = self._body_ids[dist.body] = self.model.body(dist.body).id
-            R = d.xmat[b].reshape(3, 3)
-            p_I = d.xpos[b] + R @ np.asarray(dist.point_B_m, float)
-            d.xfrc_applied[b, :3] += F
-            d.xfrc_applied[b, 3:] += _cross(p_I - d.xipos[b], F)
-            if b == self._id_vehicle or self._is_descendant(b, self._id_vehicle):
-                Rv = d.xmat[self._id_vehicle].reshape(3, 3)
-                r_B = Rv.T @ (p_I - d.xpos[self._id_vehicle])
-                F_B = Rv.T @ F
-                ew = self._ext_wrench_B
-                ew[:3] += F_B
-                ew[3:] += _cross(r_B, F_B)
 
     def _run_loops(self) -> None:
         t = self.data.time
@@ -460,59 +430,88 @@ class Twin:
 
     def _sample_pressure(self) -> None:
         p = self.pneu.p_chamber_kpa
-        self._pressure_meas = sense_pressure(p, self._rng_pressure, self.config.model.soft_arm) if self.config.sensor_noise else p.copy()
+        self._pressure_meas[:] = sense_pressure(p, self._rng_pressure, self.config.model.soft_arm) if self.config.sensor_noise else p
 
-    def _physics_step(self) -> None:
-        # the hot loop (1 kHz): cached MjData views and plain floats; same arithmetic as the
-        # plant models' array forms (see sim/pneumatics.py, sim/jamming.py)
+    def _physics_steps(self, n_max: int) -> int:
+        """Advance up to ``n_max`` physics steps (1 kHz); returns how many were taken. Controllers,
+        sensor samples and disturbances run in Python at their times; between them the plant
+        and ``mj_step`` run compiled (``_kernels.twin_steps``)."""
         d = self.data
-        qpos = self._qpos
         t = d.time
         if (self.flight is not None and t + 1e-9 >= self._next_flight) or (self.arm is not None and t + 1e-9 >= self._next_arm):
             self._run_loops()
         cmd = self.command
-        dt = self.dt
         # pressure sensor at the PWM rate (the valve driver's feedback and the arm's reading)
         if t + 1e-9 >= self._next_pressure:
             self._sample_pressure()
             self._next_pressure += 1.0 / self.config.model.soft_arm.valve_pwm_hz
-        eff = self.pneu.step(dt, cmd.chamber_pressure_cmd_kpa, self._pressure_meas, cmd.jam)
-        layer = self.layer
-        if layer is not None:
-            pl = self.pneu.p_layer_kpa
-            if not layer.jammed and pl <= self._jam_on_kpa:
-                layer.set_jammed(True, qpos, d.qfrc_bias)
-            elif layer.jammed and pl >= self._jam_off_kpa:
-                layer.set_jammed(False, qpos)
-            layer.update(qpos)
-            if self._ctrl_chamber is not None:
-                np.multiply(eff, self._force_per_kpa, out=self._ctrl_chamber)
-            else:
-                d.ctrl[self._act_chamber] = eff * self._force_per_kpa
-        # first-order motor lag with speed limits (vehicle.motor_step, factor cached); the clipped
-        # command is kept until the command array changes, omega is updated in place
         src = cmd.rotor_speed_cmd_rad_s
-        if src is not self._wcmd_src:
+        if src is not self._wcmd_src:  # clipped motor command, kept until the command array changes
             self._wcmd_src = src
-            self._wcmd = np.minimum(np.maximum(src, self._w_lo), self._w_hi)
-        w_cmd = self._wcmd
-        om = self.omega
-        np.subtract(om, w_cmd, out=om)
-        om *= self._motor_a
-        om += w_cmd
-        ctrl = self._ctrl
-        qd_rot = float(self._qvel[self._dadr_rot])
-        ctrl[self._act_servo] = self.servo.torque(cmd.eta_target_rad, float(qpos[self._qadr_rot]), qd_rot, dt)
-        ctrl[self._act_friction] = gear_friction_Nm(qd_rot, self._friction_Nm, self._friction_reg)
-        self._apply_controls()
-        if self._xfrc_dirty or self._tip_force_on or self._disturbances:
-            self._apply_disturbances()
-        mujoco.mj_step(self.model, d)
+            np.minimum(np.maximum(src, self._w_lo), self._w_hi, out=self._wcmd)
+        if cmd is not self._ctrl_cmd:
+            self._apply_tool_controls(cmd)
+        done = 0
+        skip_pneu = False
+        while True:
+            k, t_end, code = self._run_kernel(n_max - done, skip_pneu, t)
+            if code == _k.JAM_SWITCH:  # this step's pneumatics are done: switch the layer, finish the step
+                done += k
+                t = t_end
+                if self.layer.jammed:
+                    self.layer.set_jammed(False, self._qpos)
+                else:
+                    self.layer.set_jammed(True, self._qpos, d.qfrc_bias)
+                skip_pneu = True
+                continue
+            done += k
+            break
         if d.time + 1e-9 >= self._next_mocap:
             self._sample_mocap()
-        self._nstep += 1
-        if self._nstep % 10 == 0:
+        self._nstep += done
+        if self._nstep >= self._next_check:  # every 10 steps, and at the end of every step() call
+            self._next_check = self._nstep + 10
             self._check()
+        return done
+
+    def _run_kernel(self, n: int, skip_pneu: bool, t: float):
+        lay, cmd = self.layer, self.command
+        if lay is None:
+            mode, kf, qc = _k.LAYER_ABSENT, 0.0, math.inf
+        else:
+            mode = (_k.LAYER_JAMMED if lay.jammed else _k.LAYER_UNJAMMED) if lay.has_layer else _k.LAYER_NO_SLEEVE
+            kf, qc = lay._kf, lay._qc
+        return _k.twin_steps(
+            n, t, skip_pneu,
+            self._next_flight if self.flight is not None else math.inf, self._next_arm if self.arm is not None else math.inf,
+            self._next_pressure, self._next_mocap,
+            self._as_f64(cmd.chamber_pressure_cmd_kpa), bool(cmd.jam), mode, kf, qc, float(cmd.eta_target_rad), self._dist_table,
+            *self._kernel_args,
+        )
+
+    def _bind_kernel(self) -> None:
+        """The arrays the compiled loop works on (stable: every owner updates them in place)."""
+        pn, lay, sv, h, d = self.pneu, self.layer, self.servo, self.pneu.hysteresis, self.data
+        if lay is None:  # stand-ins of the layer's arrays, same layouts (no recompilation)
+            qv, rest, kxy, dkxy, stiff, chamber = np.zeros((1, 3))[:, :2], np.zeros((1, 2)), np.zeros(2), np.zeros(2), np.zeros((1, 3))[:, :2], np.zeros(3)
+        else:
+            qv, rest, kxy, dkxy, stiff, chamber = lay.qpos_xy_view(self._qpos), lay._rest_xy, lay._k_xy, lay._dk_xy, lay._stiff_xy, self._ctrl_chamber
+            if qv is None:
+                raise RuntimeError("the arm chain's joints must come in (bend_x, bend_y, axial) order")
+        self._kernel_args = (
+            self.dt, self._m_ptr, self._d_ptr,
+            pn.st, pn.prm, pn.p, pn.on_until, pn.von, pn.duty, h.play.s, h.play.r, h.w, pn.hyst_in, pn.effective_kpa, self._pressure_meas,
+            self._jam_on_kpa, self._jam_off_kpa, qv, rest, kxy, dkxy, stiff, chamber, self._force_per_kpa,
+            self._omega, self._wcmd, self._motor_a, self._ctrl_rotor, self._cF,
+            sv.sv, sv.sp, self._qpos, self._qvel, int(self._qadr_rot), int(self._dadr_rot),
+            self._ctrl, int(self._act_servo), int(self._act_friction), self._friction_Nm, self._friction_reg,
+            self._dist_state, self._tip_force_I, int(self._site_tip), int(self.model.site_bodyid[self._site_tip]),
+            int(self._id_vehicle), d.xfrc_applied, d.xpos, d.xmat, d.xipos, d.site_xpos, self._ext_wrench_B,
+        )
+
+    @staticmethod
+    def _as_f64(x) -> np.ndarray:
+        return x if type(x) is np.ndarray and x.dtype == np.float64 and x.flags.c_contiguous else np.ascontiguousarray(x, dtype=float)
 
     def _check(self) -> None:
         d = self.data
@@ -530,8 +529,8 @@ class Twin:
         n = 1 if duration_s is None else int(round(duration_s / self.dt))
         if duration_s is not None and (not math.isfinite(duration_s) or duration_s < 0):
             raise ValueError(f"duration_s must be >= 0, got {duration_s}")
-        for _ in range(n):
-            self._physics_step()
+        while n > 0:
+            n -= self._physics_steps(n)
         self._check()
         return self.state()
 

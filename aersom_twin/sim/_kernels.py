@@ -1,0 +1,317 @@
+"""Compiled per-step arithmetic of the twin's plant (numba, nopython): the pneumatics (PWM valves,
+chamber and layer pressures, bellows hysteresis), the stiffening layer's stiffness refresh, the
+rotary servo, the rotor motors, and ``twin_steps``, which runs several physics steps with
+``mj_step`` called from compiled code (MuJoCo's C library, loaded by name).
+
+The plant classes (``sim/pneumatics.py``, ``sim/servo.py``, ``sim/jamming.py``) keep their state
+in small float arrays and call these functions, so one implementation serves a single step and
+a run of steps. Python-float semantics are kept: the same operations in the same order.
+"""
+
+from __future__ import annotations
+
+import glob
+import math
+import os
+
+import llvmlite.binding as _llvm
+import mujoco
+import numpy as np
+from numba import njit, types
+
+_JIT = dict(cache=True, error_model="numpy")  # IEEE division (inf/nan), as numpy arrays give
+
+_lib = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmujoco.so*")))
+if not _lib:
+    raise ImportError(f"no libmujoco.so next to {mujoco.__file__}")
+_llvm.load_library_permanently(_lib[0])  # the library the bindings already loaded: same process state
+# void mj_step(const mjModel*, mjData*): pointers passed as integers (same ABI)
+_mj_step = types.ExternalFunction("mj_step", types.void(types.uintp, types.uintp))
+
+SETTLED_KPA = 1e-6  # a chamber within this of its valve's target (1e-4 of the sensor's resolution) is there
+
+# PneumaticsPlant scalar state and parameters (indices into its ``st`` / ``prm`` arrays)
+ST_PHASE, ST_P_LAYER, ST_DT, ST_A_ON, ST_A_OFF, ST_A_LON, ST_A_LOFF, ST_HYST_VALID, ST_SIZE = range(9)
+(PRM_PUMP, PRM_TE, PRM_TV, PRM_GAIN, PRM_LO, PRM_HI, PRM_PERIOD, PRM_TLE, PRM_TLV, PRM_LIN, PRM_QUAD, PRM_SCALE,
+ PRM_SIZE) = range(13)
+# ServoModel state and parameters
+SV_QREF, SV_VREF, SV_INT, SV_SIZE = range(4)
+SP_LIM, SP_VMAX, SP_AMAX, SP_KP, SP_KD, SP_KI, SP_GEAR, SP_NOLOAD, SP_STALL, SP_SIZE = range(10)
+# twin_steps return codes
+DONE, JAM_SWITCH = 0, 1
+# twin_steps layer modes
+LAYER_ABSENT, LAYER_NO_SLEEVE, LAYER_UNJAMMED, LAYER_JAMMED = range(4)
+
+
+@njit(**_JIT)
+def play_update(s, r, x):
+    """Backlash operators in place: s (channels, n) <- min(max(s, x - r), x + r)."""
+    for c in range(s.shape[0]):
+        for i in range(s.shape[1]):
+            v = s[c, i]
+            lo = x[c] - r[i]
+            if v < lo:
+                v = lo
+            hi = x[c] + r[i]
+            if v > hi:
+                v = hi
+            s[c, i] = v
+
+
+@njit(**_JIT)
+def hysteresis_output(s, w, lin, quad, scale, x, out):
+    """y = lin p - quad p^2 / scale + sum_i w_i s_i, clipped to <= 0; the weighted sum as even
+    terms + odd terms (the order numpy's small matmul uses)."""
+    n = s.shape[1]
+    for c in range(s.shape[0]):
+        ev = 0.0
+        od = 0.0
+        for i in range(n):
+            v = s[c, i]
+            if i == 0:
+                ev = v * w[0]
+            elif i == 1:
+                od = v * w[1]
+            elif i % 2 == 0:
+                ev = ev + v * w[i]
+            else:
+                od = od + v * w[i]
+        p = x[c]
+        y = lin * p - quad * p * p / scale + (ev + od)
+        out[c] = y if y < 0.0 else 0.0
+
+
+@njit(**_JIT)
+def valve_duty(prm, p_cmd, p_meas, duty):
+    """Valve-driver PWM duty per chamber: steady-state feed-forward of the ON/OFF cycle plus a
+    proportional correction on the sensed pressure."""
+    pump, te, tv, gain, lo, hi = prm[PRM_PUMP], prm[PRM_TE], prm[PRM_TV], prm[PRM_GAIN], prm[PRM_LO], prm[PRM_HI]
+    for i in range(duty.shape[0]):
+        pc = min(max(p_cmd[i], lo), hi)
+        frac = min(max(pc / pump, 0.0), 1.0)
+        d = frac * te / (tv * (1.0 - frac) + frac * te + 1e-12) + gain * (p_meas[i] - pc)
+        if pc >= -1e-9:  # zero command: vent fully
+            d = 0.0
+        if pc <= pump + 1e-9:
+            d = 1.0
+        duty[i] = min(max(d, 0.0), 1.0)
+
+
+@njit(**_JIT)
+def pneumatics_step(st, prm, p, on_until, von, duty, s, r, w, hyst_in, eff, p_cmd, p_meas, jam, dt):
+    """Advance the pneumatics by dt (see ``PneumaticsPlant.step``); ``eff`` (3,) <- the effective
+    pull pressures. Returns nothing; all state is in the arrays."""
+    period = prm[PRM_PERIOD]
+    if st[ST_PHASE] <= 1e-12:
+        valve_duty(prm, p_cmd, p_meas, duty)
+        for i in range(duty.shape[0]):
+            on_until[i] = duty[i] * period - 1e-12
+    ph = st[ST_PHASE]
+    for i in range(von.shape[0]):
+        von[i] = ph < on_until[i]
+    st[ST_PHASE] = ph + dt
+    if st[ST_PHASE] >= period - 1e-12:
+        st[ST_PHASE] = 0.0
+    if st[ST_DT] != dt:  # exact first-order decay factors for this step size
+        st[ST_DT] = dt
+        st[ST_A_ON] = math.exp(-dt / prm[PRM_TE])
+        st[ST_A_OFF] = math.exp(-dt / prm[PRM_TV])
+        st[ST_A_LON] = math.exp(-dt / prm[PRM_TLE])
+        st[ST_A_LOFF] = math.exp(-dt / prm[PRM_TLV])
+    pump, a_on, a_off, lo, hi = prm[PRM_PUMP], st[ST_A_ON], st[ST_A_OFF], prm[PRM_LO], prm[PRM_HI]
+    same = st[ST_HYST_VALID] != 0.0
+    for i in range(p.shape[0]):
+        on = von[i]
+        target = pump if on else 0.0
+        q = target + (p[i] - target) * (a_on if on else a_off)
+        if -SETTLED_KPA < q - target < SETTLED_KPA:  # arrived: the decay would only crawl in the last digits
+            q = target
+        q = min(max(q, lo), hi)
+        if q != p[i] or q != hyst_in[i]:
+            same = False
+        p[i] = q
+    lt = pump if jam else 0.0
+    st[ST_P_LAYER] = lt + (st[ST_P_LAYER] - lt) * (st[ST_A_LON] if jam else st[ST_A_LOFF])
+    if same:
+        # settled (vented or fully evacuated, valves steady): the play operators are idempotent
+        # for a repeated input, so the hysteresis output is the last one, exactly
+        return
+    for i in range(p.shape[0]):
+        hyst_in[i] = p[i]
+    st[ST_HYST_VALID] = 1.0
+    play_update(s, r, p)
+    hysteresis_output(s, w, prm[PRM_LIN], prm[PRM_QUAD], prm[PRM_SCALE], p, eff)
+
+
+@njit(**_JIT)
+def layer_refresh(qv, rest_xy, k_xy, dk_xy, kf, qc, stiff_xy):
+    """Secant stiffness of the x/y hinges (n, 2) from the deflection qv - rest_xy: hardening
+    k (1 + (dq/qc)^2) for qc > 0, softening kf + (k - kf) / (1 + (dq/qc)^2) for qc < 0."""
+    for k in range(qv.shape[0]):
+        for j in range(2):
+            t = (qv[k, j] - rest_xy[k, j]) / qc
+            t = t * t
+            t = t + 1.0
+            if qc > 0:
+                stiff_xy[k, j] = t * k_xy[j]
+            else:
+                stiff_xy[k, j] = dk_xy[j] / t + kf
+
+
+@njit(**_JIT)
+def servo_torque(sv, sp, target, q, qd, dt):
+    """Dynamixel nested profile + position PID through the gear, limited by the torque-speed
+    line (see ``ServoModel``); servo-side torque, N m."""
+    lim = sp[SP_LIM]
+    target = min(max(target, -lim), lim)
+    # trapezoidal profile: accelerate at most amax, cruise at vmax, brake to stop on the target
+    if not (target == sv[SV_QREF] and sv[SV_VREF] == 0.0):
+        vmax, amax = sp[SP_VMAX], sp[SP_AMAX]
+        e = target - sv[SV_QREF]
+        v_stop = math.copysign(math.sqrt(2.0 * amax * abs(e)), e)
+        v_des = min(max(v_stop, -vmax), vmax)
+        dv = min(max(v_des - sv[SV_VREF], -amax * dt), amax * dt)
+        sv[SV_VREF] += dv
+        step = sv[SV_VREF] * dt
+        if abs(step) >= abs(e) and abs(sv[SV_VREF]) <= amax * dt * 2:
+            sv[SV_QREF] = target
+            sv[SV_VREF] = 0.0
+        else:
+            sv[SV_QREF] += step
+    else:
+        sv[SV_VREF] = 0.0
+    e = sv[SV_QREF] - q
+    sv[SV_INT] = min(max(sv[SV_INT] + e * dt, -0.05), 0.05)
+    tau_joint = sp[SP_KP] * e + sp[SP_KD] * (sv[SV_VREF] - qd) + sp[SP_KI] * sv[SV_INT]
+    tau_servo = tau_joint / sp[SP_GEAR]
+    w_servo = qd * sp[SP_GEAR]
+    frac = 1.0 - abs(w_servo) / sp[SP_NOLOAD]
+    stall = sp[SP_STALL]
+    limit = stall * max(frac, 0.0) if tau_servo * w_servo > 0 else stall  # driving along the motion / braking
+    return min(max(tau_servo, -limit), limit)
+
+
+@njit(**_JIT)
+def gear_friction(qd, friction_Nm, regularization_rad_s):
+    """Joint-side Coulomb friction opposing the speed, linear below ``regularization_rad_s``."""
+    s = qd / regularization_rad_s
+    return -friction_Nm * (1.0 if s > 1.0 else -1.0 if s < -1.0 else s)
+
+
+# ExternalForce table of a Twin: one row per disturbance
+D_START, D_DURATION, D_RAMP, D_BODY, D_FX, D_FY, D_FZ, D_PX, D_PY, D_PZ, D_ON_VEHICLE, D_SIZE = range(12)
+
+
+@njit(**_JIT)
+def _cross_add(out, o, a0, a1, a2, b0, b1, b2):
+    out[o] += a1 * b2 - a2 * b1
+    out[o + 1] += a2 * b0 - a0 * b2
+    out[o + 2] += a0 * b1 - a1 * b0
+
+
+@njit(**_JIT)
+def apply_disturbances(t, table, dstate, tip_F, tip_site, tip_body, vehicle, xfrc, xpos, xmat, xipos, site_xpos, ext):
+    """External forces of this step into ``xfrc`` (nbody, 6): the held tip force and every
+    disturbance acting at ``t`` (ramped), at their points on their bodies; ``ext`` (6,) the
+    wrench on the vehicle (and its subtree) in B. ``dstate`` = (forces dirty, tip force on)."""
+    if dstate[0] != 0.0:
+        xfrc[:, :] = 0.0
+        ext[:] = 0.0
+        dstate[0] = 0.0
+    tip_on = dstate[1] != 0.0
+    if not tip_on:
+        active = False
+        for i in range(table.shape[0]):
+            if not (t < table[i, D_START] or t > table[i, D_START] + table[i, D_DURATION]):
+                active = True
+                break
+        if not active:
+            return
+    dstate[0] = 1.0
+    if tip_on:
+        b = tip_body
+        for j in range(3):
+            xfrc[b, j] += tip_F[j]
+        _cross_add(xfrc[b], 3, site_xpos[tip_site, 0] - xipos[b, 0], site_xpos[tip_site, 1] - xipos[b, 1],
+                   site_xpos[tip_site, 2] - xipos[b, 2], tip_F[0], tip_F[1], tip_F[2])
+    for i in range(table.shape[0]):
+        start, dur, ramp = table[i, D_START], table[i, D_DURATION], table[i, D_RAMP]
+        if t < start or t > start + dur:
+            continue
+        sc = 1.0
+        if ramp > 0:
+            sc = min(1.0, min((t - start) / ramp, (start + dur - t) / ramp))
+        F0, F1, F2 = sc * table[i, D_FX], sc * table[i, D_FY], sc * table[i, D_FZ]
+        b = int(table[i, D_BODY])
+        R = xmat[b]
+        px, py, pz = table[i, D_PX], table[i, D_PY], table[i, D_PZ]
+        p0 = xpos[b, 0] + (R[0] * px + R[1] * py + R[2] * pz)
+        p1 = xpos[b, 1] + (R[3] * px + R[4] * py + R[5] * pz)
+        p2 = xpos[b, 2] + (R[6] * px + R[7] * py + R[8] * pz)
+        xfrc[b, 0] += F0
+        xfrc[b, 1] += F1
+        xfrc[b, 2] += F2
+        _cross_add(xfrc[b], 3, p0 - xipos[b, 0], p1 - xipos[b, 1], p2 - xipos[b, 2], F0, F1, F2)
+        if table[i, D_ON_VEHICLE] != 0.0:
+            Rv = xmat[vehicle]
+            d0, d1, d2 = p0 - xpos[vehicle, 0], p1 - xpos[vehicle, 1], p2 - xpos[vehicle, 2]
+            r0 = Rv[0] * d0 + Rv[3] * d1 + Rv[6] * d2  # R_IB^T (p - p_IB)
+            r1 = Rv[1] * d0 + Rv[4] * d1 + Rv[7] * d2
+            r2 = Rv[2] * d0 + Rv[5] * d1 + Rv[8] * d2
+            f0 = Rv[0] * F0 + Rv[3] * F1 + Rv[6] * F2
+            f1 = Rv[1] * F0 + Rv[4] * F1 + Rv[7] * F2
+            f2 = Rv[2] * F0 + Rv[5] * F1 + Rv[8] * F2
+            ext[0] += f0
+            ext[1] += f1
+            ext[2] += f2
+            _cross_add(ext, 3, r0, r1, r2, f0, f1, f2)
+
+
+@njit(**_JIT)
+def twin_steps(
+    n, t, skip_pneumatics_first, t_next_flight, t_next_arm, t_next_pressure, t_next_mocap,
+    p_cmd, jam, layer_mode, kf, qc, eta_target, dist_table,
+    # the rest is fixed for a Twin (its arrays are updated in place)
+    dt, m_ptr, d_ptr,
+    pst, pprm, p, on_until, von, duty, hs, hr, hw, hyst_in, eff, p_meas,
+    jam_on_kpa, jam_off_kpa, qv, rest_xy, k_xy, dk_xy, stiff_xy, ctrl_chamber, force_per_kpa,
+    omega, w_cmd, motor_a, ctrl_rotor, c_F,
+    sv, sp, qpos, qvel, qadr_rot, dadr_rot, ctrl, act_servo, act_friction, friction_Nm, friction_reg,
+    dstate, tip_F, tip_site, tip_body, vehicle, xfrc, xpos, xmat, xipos, site_xpos, ext,
+):
+    """Up to ``n`` physics steps (plant, external forces, ``mj_step``) from time ``t``; stops
+    early before a step at which a controller or the pressure sampler is due, right after a step
+    at which a mocap sample is due, or (code JAM_SWITCH) when the layer pressure crosses a jam
+    threshold, after that step's pneumatics (Python switches the layer, then calls again with
+    ``skip_pneumatics_first``). Returns (steps completed, time, code)."""
+    k = 0
+    while k < n:
+        if k > 0 and (t + 1e-9 >= t_next_flight or t + 1e-9 >= t_next_arm or t + 1e-9 >= t_next_pressure):
+            break
+        if not (k == 0 and skip_pneumatics_first):
+            pneumatics_step(pst, pprm, p, on_until, von, duty, hs, hr, hw, hyst_in, eff, p_cmd, p_meas, jam, dt)
+            if layer_mode == LAYER_UNJAMMED and pst[ST_P_LAYER] <= jam_on_kpa:
+                return k, t, JAM_SWITCH
+            if layer_mode == LAYER_JAMMED and pst[ST_P_LAYER] >= jam_off_kpa:
+                return k, t, JAM_SWITCH
+        if layer_mode != LAYER_ABSENT:
+            if math.isfinite(qc):
+                layer_refresh(qv, rest_xy, k_xy, dk_xy, kf, qc, stiff_xy)
+            for i in range(ctrl_chamber.shape[0]):
+                ctrl_chamber[i] = eff[i] * force_per_kpa
+        # first-order motor lag toward the (clipped) command
+        for j in range(omega.shape[0]):
+            omega[j] = (omega[j] - w_cmd[j]) * motor_a + w_cmd[j]
+        qd = qvel[dadr_rot]
+        ctrl[act_servo] = servo_torque(sv, sp, eta_target, qpos[qadr_rot], qd, dt)
+        ctrl[act_friction] = gear_friction(qd, friction_Nm, friction_reg)
+        for j in range(omega.shape[0]):
+            ctrl_rotor[j] = omega[j] * omega[j] * c_F
+        if dstate[0] != 0.0 or dstate[1] != 0.0 or dist_table.shape[0] > 0:
+            apply_disturbances(t, dist_table, dstate, tip_F, tip_site, tip_body, vehicle, xfrc, xpos, xmat, xipos, site_xpos, ext)
+        _mj_step(m_ptr, d_ptr)
+        t = t + dt  # what mj_step did to d.time
+        k += 1
+        if t + 1e-9 >= t_next_mocap:
+            break
+    return k, t, DONE
