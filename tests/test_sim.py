@@ -351,3 +351,22 @@ def test_free_flight_solves_no_constraints_and_fingers_stay_coupled():
     qr = tw.data.qpos[tw.model.jnt_qposadr[tw.model.joint("gripper_finger_right").id]]
     assert abs(ql - qr) < 1e-4 and st.gripper_opening_m == pytest.approx(0.03, abs=5e-4)
     assert not tw.warnings()
+
+
+def test_loop_outputs_keep_the_other_command_fields():
+    """The controllers' outputs replace only their own Command fields (the twin builds the new
+    Command without dataclasses.replace, which relies on Command having no __post_init__)."""
+    from aersom_twin.control.flight import FlightController, FlightControllerConfig
+    from aersom_twin.interfaces import Command, FlightReference
+
+    assert not hasattr(Command, "__post_init__")
+    tw = Twin(TwinConfig(p_IB0_m=(0.0, 0.0, 1.5)))
+    tw.reset(0, rotor_speed_rad_s=tw.hover_rotor_speeds())
+    tw.set_loops(flight=FlightController(FlightControllerConfig()))
+    tw.set_flight_reference(FlightReference(p_IB_d=np.array([0.0, 0.0, 1.5])))
+    tw.set_command(eta_target_rad=0.2, gripper_opening_m=0.02, jam=False, chamber_pressure_cmd_kpa=np.array([-5.0, 0, 0]))
+    tw.step(0.05)
+    c = tw.command
+    assert isinstance(c, Command) and c.eta_target_rad == 0.2 and c.gripper_opening_m == 0.02 and c.jam is False
+    assert c.chamber_pressure_cmd_kpa.tolist() == [-5.0, 0.0, 0.0]
+    assert np.all(c.rotor_speed_cmd_rad_s > 300.0)  # the flight loop's output

@@ -385,19 +385,32 @@ class Twin:
     def _run_loops(self) -> None:
         t = self.data.time
         eps = 1e-9
-        if self.flight is not None and t + eps >= self._next_flight:
+        flight_due = self.flight is not None and t + eps >= self._next_flight
+        arm_due = self.arm is not None and t + eps >= self._next_arm
+        if not (flight_due or arm_due):
+            return
+        sensors = self.sensors()  # pure: both loops of a tick see the same reading
+        changes = {}
+        if flight_due:
             self._next_flight += 1.0 / getattr(self.flight, "rate_hz", self.config.flight_rate_hz)
-            cmd = np.asarray(self.flight.update(self.sensors(), self.flight_reference), float)
-            if cmd.shape != (6,) or not np.all(np.isfinite(cmd)):
+            cmd = np.asarray(self.flight.update(sensors, self.flight_reference), float)
+            # one sum: NaN/inf propagate into it
+            if cmd.shape != (6,) or not math.isfinite(float(cmd.sum())):
                 raise SimulationError(f"flight loop returned invalid rotor speeds {cmd!r}")
-            self.command = replace(self.command, rotor_speed_cmd_rad_s=cmd)
+            changes["rotor_speed_cmd_rad_s"] = cmd
             self._wcmd_src = None  # a controller may hand back the same (refilled) array
-        if self.arm is not None and t + eps >= self._next_arm:
+        if arm_due:
             self._next_arm += 1.0 / getattr(self.arm, "rate_hz", self.config.arm_rate_hz)
-            pc = np.asarray(self.arm.update(self.sensors(), self.arm_target_S0_m), float)
-            if pc.shape != (3,) or not np.all(np.isfinite(pc)):
+            pc = np.asarray(self.arm.update(sensors, self.arm_target_S0_m), float)
+            if pc.shape != (3,) or not math.isfinite(float(pc.sum())):
                 raise SimulationError(f"arm loop returned invalid chamber pressures {pc!r}")
-            self.command = replace(self.command, chamber_pressure_cmd_kpa=pc)
+            changes["chamber_pressure_cmd_kpa"] = pc
+        # dataclasses.replace without its per-call field introspection (the loops run at 200 Hz);
+        # Command has no __post_init__ to skip
+        new = object.__new__(Command)
+        new.__dict__.update(self.command.__dict__)
+        new.__dict__.update(changes)
+        self.command = new
 
     def _sample_mocap(self, force: bool = False) -> None:
         d, mc = self.data, self.config.mocap
