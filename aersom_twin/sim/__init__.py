@@ -10,18 +10,21 @@ from aersom_twin.sim.twin import SimulationError, Twin, TwinConfig
 
 
 def mj_step_per_s(duration_s: float = 2.0, config: ModelConfig | None = None, cpu_time: bool = False) -> float:
-    """Bare ``mj_step`` rate of the full model (gripper, soft arm, floor, vehicle in the air),
-    steps per second of wall time (``cpu_time``: per second of this process's CPU time, which a
-    busy shared machine disturbs less)."""
+    """Bare ``mj_step`` rate of the full model (gripper, soft arm, floor) as the twin flies:
+    hovering open loop on the allocated rotor speeds, gripper open, nothing in contact; steps per
+    second of wall time (``cpu_time``: per second of this process's CPU time, which a busy shared
+    machine disturbs less)."""
     import time
 
     import mujoco
 
     clock = time.process_time if cpu_time else time.perf_counter
-    m = build_model(config or ModelConfig())
-    d = mujoco.MjData(m)
-    d.qpos[2] = 100.0  # in the air for the whole timing (no floor contacts), as the twin flies
-    mujoco.mj_forward(m, d)
+    twin = Twin(TwinConfig(model=config or ModelConfig(), p_IB0_m=(0.0, 0.0, 50.0)))
+    hover = twin.hover_rotor_speeds()
+    twin.reset(0, rotor_speed_rad_s=hover)
+    twin.set_command(rotor_speed_cmd_rad_s=hover)
+    twin.step(0.2)  # the plant's controls in place; then MuJoCo alone
+    m, d = twin.model, twin.data
     n = 0
     t0 = clock()
     while clock() - t0 < duration_s:
