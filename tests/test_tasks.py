@@ -1,6 +1,7 @@
 """Task objects and task metrics of the paper's manipulation experiments (issue 8): the line sags
-and deflects like a tensioned string, the nut thread turns an aligned bolt in and stalls a
-misaligned one, perception shifts the hole targets per seed, the blade mission's targets are the
+and deflects like a tensioned string, the nut is collision geometry (a far-off bolt end rests on
+its face, a near one is centred by its countersink), the nut thread turns an aligned bolt in and
+stalls a misaligned one, perception shifts the hole targets per seed, the blade mission's targets are the
 fitted cloud's random contact points, line metrics from rows, and a peg-in-hole run replays to
 identical metrics."""
 
@@ -46,7 +47,9 @@ def test_nut_thread_turns_an_aligned_bolt_and_stalls_a_misaligned_one(eta_deg, t
     cfg0 = TwinConfig(model=ModelConfig(end_effector="bolt"), on_stand=True, eta0_rad=math.radians(eta_deg), sensor_noise=False)
     s = Twin(cfg0).state()
     tip = s.p_IE + 0.05 * s.R_IE[:, 2]
-    hole = PegHole(p_I_m=(float(tip[0]), float(tip[1]), float(tip[2]) + 0.02))  # nut face at the bolt tip, on axis
+    h0 = PegHole()
+    # on axis, the chamfered end resting on the thread crests (seated in the countersink)
+    hole = PegHole(p_I_m=(float(tip[0]), float(tip[1]), float(tip[2]) + h0.seated_depth_m() + h0.bore_depth_m))
     twin = Twin(TwinConfig(model=ModelConfig(end_effector="bolt", scene=(hole,)), on_stand=True,
                            eta0_rad=math.radians(eta_deg), sensor_noise=False))
     twin.reset(0, jammed=False)  # tightening happens unjammed (paper: unjam, then tighten)
@@ -62,7 +65,60 @@ def test_nut_thread_turns_an_aligned_bolt_and_stalls_a_misaligned_one(eta_deg, t
         assert thread.resist_torque_Nm > twin.config.model.end_effector_params.spindle_stall_torque_Nm
     else:
         depth = float(twin.data.site_xpos[twin.model.site("scene_hole_nut_face").id][2] - twin.data.site_xpos[twin.model.site("bolt_tip").id][2])
-        assert depth == pytest.approx(thread.turns * hole.thread_pitch_m, abs=0.003)  # screw kinematics
+        assert depth - hole.seated_depth_m() == pytest.approx(thread.turns * hole.thread_pitch_m, abs=0.003)  # screw kinematics
+
+
+def _nut_twin(offset_m: float, end_depth_m: float, spindle: float = 0.0, push_n: float = 0.0):
+    """Bolt installer on the stand (unjammed: tightening is), arm pointing down, the nut ``offset_m``
+    off the bolt axis in x, the bolt end ``end_depth_m`` below the nut face; a push along the bolt."""
+    cfg0 = TwinConfig(model=ModelConfig(end_effector="bolt"), on_stand=True, eta0_rad=math.radians(90.0), sensor_noise=False)
+    s = Twin(cfg0).state()
+    tip = s.p_IE + 0.05 * s.R_IE[:, 2]
+    h0 = PegHole()
+    hole = PegHole(p_I_m=(float(tip[0]) + offset_m, float(tip[1]), float(tip[2]) + end_depth_m + h0.bore_depth_m))
+    twin = Twin(TwinConfig(model=ModelConfig(end_effector="bolt", scene=(hole,)), on_stand=True,
+                           eta0_rad=math.radians(90.0), sensor_noise=False))
+    twin.reset(0, jammed=False)
+    twin.set_command(eta_target_rad=math.radians(90.0), spindle_speed_rad_s=spindle)
+    (thread,) = task_runtime(twin.model, twin.data, twin.config.model.scene)
+    if push_n:
+        twin.add_disturbance(ExternalForce(force_I_n=np.array([0.0, 0.0, -push_n]), start_s=0.0, duration_s=60.0, ramp_s=0.3,
+                                           body="bolt_spindle", point_B_m=np.zeros(3)))
+    return twin, thread, hole
+
+
+def _end_depth(twin) -> float:
+    m, d = twin.model, twin.data
+    return float(d.site_xpos[m.site("scene_hole_nut_face").id][2] - d.site_xpos[m.site("bolt_tip").id][2])
+
+
+def test_nut_is_collision_geometry_a_far_off_bolt_end_rests_on_its_face():
+    # 6 mm off axis the chamfered end's face (d_p 14.9 mm) does not fit the 19.4 mm countersink: pushed,
+    # it stays on the flat nut face; no capture radius pulls it onto the thread
+    twin, thread, hole = _nut_twin(0.006, 0.0, push_n=20.0)
+    for _ in range(200):
+        thread.update(twin)
+        twin.step(0.005)
+    assert not thread.engaged
+    assert abs(_end_depth(twin)) < 0.0005  # on the face, not sunk into the nut
+    assert thread.lateral_m > 0.005
+
+
+def test_countersink_centres_a_pushed_bolt_end_and_the_turning_bolt_threads():
+    # 1.5 mm off axis the end's edge touches the countersink cone: the push slides it down the cone onto
+    # the crests, centred; the first flank catches only once the spindle turns, then screw kinematics
+    twin, thread, hole = _nut_twin(0.0015, 0.0004, push_n=20.0)
+    for _ in range(200):
+        thread.update(twin)
+        twin.step(0.005)
+    assert not thread.engaged  # resting, not turning: no thread
+    assert thread.lateral_m < hole.thread_overlap_m  # centred by the contact
+    assert _end_depth(twin) == pytest.approx(hole.seated_depth_m(thread.lateral_m), abs=0.0005)
+    twin.set_command(spindle_speed_rad_s=10.0)
+    for _ in range(300):
+        thread.update(twin)
+        twin.step(0.005)
+    assert thread.engaged and thread.turns > 1.0
 
 
 def test_perception_error_shifts_the_hole_targets_per_seed():

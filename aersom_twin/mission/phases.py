@@ -299,6 +299,7 @@ class Approach(_EndEffectorMotion):
         self.R_d = ref.R_IB_d
         start_E = ref.p_IB_d + self.r
         standoff = p + self.spec.standoff_m * n
+        ctx.memory["approach_speed_m_s"] = float(self.spec.speed_m_s)
         self.seg = Segment(ctx.t_s, start_E, standoff, max(self.spec.speed_m_s * 4, 0.1), 0.0, 0.0)
         self.t_line = None
 
@@ -331,10 +332,21 @@ class HoldContact(_EndEffectorMotion):
         self.r, ref = self._offset(ctx)
         self.R_d = ref.R_IB_d
         self._low = 0.0
+        # the push goes on along -normal at the approach's speed from where the approach left it (its
+        # last reference, or the tool itself if that is already deeper): a reference step into contact
+        # would slam the tool in, a start outside the contact would pull it off
+        _, n = self._target(ctx)
+        ref_E = np.asarray(ref.p_IB_d, float) + self.r
+        tool_E = ctx.state.p_IE.copy()
+        self.p0_E = ref_E if float(np.dot(ref_E - tool_E, n)) <= 0.0 else tool_E
+        self.speed = ctx.memory.get("approach_speed_m_s", math.inf)
 
     def tick(self, ctx):
         p, n = self._target(ctx)
-        self._set_ee(ctx, p - self.spec.push_m * n)
+        goal = p - self.spec.push_m * n
+        dist = float(np.linalg.norm(goal - self.p0_E))
+        s = 1.0 if dist < 1e-9 else min(1.0, self.speed * ctx.elapsed_s / dist)
+        self._set_ee(ctx, self.p0_E + s * (goal - self.p0_E))
         if np.linalg.norm(ctx.state.contact_force_I_n) < self.spec.min_force_n:
             self._low += 0.005
             if self._low > 0.5:

@@ -153,8 +153,8 @@ class BladeContact:
 @dataclass(frozen=True, kw_only=True)
 class PegInHole:
     """Inserted (bolt tip inside the bore at the end of the approach), insertion lateral error (mm, bolt
-    tip to the true bore axis), tightened turns (bolt advance into the nut / pitch), success
-    (inserted and at least ``min_turns``)."""
+    tip to the true bore axis), tightened turns (bolt advance into the nut past the end's seated
+    depth in the countersink / pitch), success (inserted and at least ``min_turns``)."""
 
     kind: Literal["peg_in_hole"] = spec(doc="metric kind")
     min_turns: float = spec(doc="success: tightened at least this many turns", default=4.0,
@@ -409,12 +409,16 @@ def peg_in_hole(met: PegInHole, mission, rows: dict) -> dict:
     tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(-u @ axis)))))
     adv = -(tips - p_face) @ axis  # depth of the tip below the nut face
     lat_all = np.linalg.norm((tips - p_face)[:, :2], axis=1)
-    in_thread = lat_all < hole.capture_radius_m + 0.002
-    turns = float(max(0.0, adv[in_thread].max()) / hole.thread_pitch_m) if in_thread.any() else 0.0
+    # on the nut's axis (within the flank overlap, 1 mm margin for contact and constraint give) and
+    # past the end's seated depth in the countersink: only the thread takes it there
+    in_thread = lat_all < hole.thread_overlap_m + 0.001
+    seated = hole.seated_depth_m()
+    turns = float(max(0.0, adv[in_thread].max() - seated) / hole.thread_pitch_m) if in_thread.any() else 0.0
+    lat_end = float(lat_all[-1])
     spindle = np.array([r["spindle_angle_rad"] for r in st])
     ok = bool(inserted and turns >= met.min_turns)
     return {"inserted": inserted, "insertion_lateral_error_mm": lateral * 1000, "insertion_depth_mm": depth_below_edge * 1000,
-            "insertion_tilt_deg": tilt, "tightened_turns": turns,
+            "insertion_tilt_deg": tilt, "tightened_turns": turns, "final_lateral_to_nut_axis_mm": lat_end * 1000,
             "spindle_turns": float((spindle.max() - spindle.min()) / (2 * math.pi)),
             "success": ok}
 

@@ -6,10 +6,11 @@
   whose soft, long spring pulls with an almost constant ``tension_n``, like a weight on a pulley),
   so the line sags, swings and keeps its tension when pushed.
 - ``PegHole``: the hole of Peg-in-Hole and Screwing (35.6 mm bore whose upper surface is a funnel
-  inclined ``chamfer_deg``), the M18 nut at the bottom of the bore, and the M18 x 50 mm bolt in the
-  bolt installer's socket. ``NutThread`` is the thread-engagement model: when the bolt tip reaches
-  the nut face within the nut's countersink it is captured by a connect constraint whose anchor
-  advances one pitch per spindle turn (screw kinematics); the spindle then meets a resisting torque
+  inclined ``chamfer_deg``), the M18 nut at the bottom of the bore (collision geometry with its
+  ISO 4032 countersink), and the M18 x 50 mm bolt in the bolt installer's socket. ``NutThread`` is
+  the thread-engagement model: when the bolt end, guided by contact with the countersink, has
+  passed it within the flank overlap of the nut's axis, it is captured by a connect constraint
+  whose anchor advances one pitch per spindle turn (screw kinematics); the spindle then meets a resisting torque
   (prevailing torque + thread friction from the axial load + binding that grows with the square
   of the axis misalignment) written as MuJoCo joint friction, so a misaligned bolt stalls the
   0.92 N m spindle instead of turning in.
@@ -138,6 +139,10 @@ class TransmissionLine:
 class PegHole:
     """Hole centred at ``p_I_m`` (on the bore axis, at the bore's top edge), vertical bore, funnel
     around it sloping ``chamfer_deg`` down to the bore, nut face ``bore_depth_m`` below the edge.
+    The nut is collision geometry, not a capture radius: a ring of convex pieces whose flat face
+    carries a ``countersink_deg`` countersink from ``countersink_diameter_m`` down to the thread's
+    minor diameter, so a bolt end pushed onto it slides toward the axis only as far as the arm and
+    the vehicle let it (lateral compliance against the contact's centring force and friction).
     Adds the bolt to the bolt installer's spindle (the model must have end_effector 'bolt')."""
 
     name: str = "hole"
@@ -148,16 +153,97 @@ class PegHole:
     bore_depth_m: float = 0.02  # assumed: plate thickness above the nut
     nut_radius_m: float = 0.0155  # ISO 4032 M18: 27 mm across flats (circumscribed ~31 mm)
     nut_height_m: float = 0.016  # ISO 4032 M18: m = 15.8 mm
+    # ISO 4032 M18: countersink d_a = 1.0 .. 1.08 d (max 19.44 mm), angle 90 .. 120 deg (120 taken)
+    countersink_diameter_m: float = 0.01944
+    countersink_deg: float = 120.0
     bolt_diameter_m: float = TASK.bolt_diameter_m
     bolt_length_m: float = TASK.bolt_length_m
     thread_pitch_m: float = TASK.bolt_thread_pitch_m
+    # ISO 4017 hex bolts end chamfered (ISO 4753 'CH'): 45 deg down to d_p <= the thread root
+    # diameter d3 = d - 1.2269 P; 'rounded' (a hemisphere of d/2, ISO 4753 'RN') is the other option
+    bolt_end: str = "chamfered"
+    bolt_chamfer_deg: float = 45.0
     # assumed thread-engagement constants (the paper gives none):
-    capture_radius_m: float = 0.004  # nut countersink to ~26 mm guides a tip within 4 mm into the thread
     prevailing_torque_Nm: float = 0.05  # running torque of a clean, aligned M18 thread
     thread_friction: float = 0.15  # steel on steel, dry: torque = mu r_m |F_axial|
     bind_tilt_deg: float = 3.0  # axis misalignment at which the flanks bind with bind_torque_Nm
     bind_torque_Nm: float = 1.0
-    friction: float = 0.4  # assumed: steel bolt on the printed/aluminium funnel
+    seat_tolerance_m: float = 0.0005  # contact give (MuJoCo penetration ~0.1-0.5 mm) when judging "resting"
+    engage_speed_rad_s: float = 0.5  # turning in (vs the spindle's 11.9 rad/s): a resting bolt does not thread
+    friction: float = 0.4  # assumed: steel bolt on the printed/aluminium funnel and bore
+    nut_friction: float = 0.15  # steel bolt end on the steel nut: the same dry coefficient as the thread's
+
+    @property
+    def minor_diameter_m(self) -> float:
+        """Nut thread minor diameter D1 = d - 1.0825 P (ISO 724): the crests the bolt end rests on."""
+        return self.bolt_diameter_m - 1.0825 * self.thread_pitch_m
+
+    @property
+    def end_diameter_m(self) -> float:
+        """Chamfered end face diameter d_p = d3 = d - 1.2269 P (ISO 4753, ISO 724)."""
+        return self.bolt_diameter_m - 1.2269 * self.thread_pitch_m
+
+    @property
+    def chamfer_height_m(self) -> float:
+        return (self.bolt_diameter_m - self.end_diameter_m) / 2 / math.tan(math.radians(self.bolt_chamfer_deg))
+
+    @property
+    def countersink_depth_m(self) -> float:
+        half = math.radians(self.countersink_deg / 2)
+        return (self.countersink_diameter_m - self.minor_diameter_m) / 2 / math.tan(half)
+
+    @property
+    def thread_overlap_m(self) -> float:
+        """Flank overlap H1 = 0.5413 P (ISO 68-1): the bolt's first flank catches the nut's only when
+        its axis is within this of the nut's axis (a larger offset puts crest on crest)."""
+        return 0.5413 * self.thread_pitch_m
+
+    def seated_depth_m(self, lateral_m: float = 0.0) -> float:
+        """Depth of the bolt end below the nut face when its end (chamfered or rounded), its axis
+        ``lateral_m`` off the nut's, rests on the minor-diameter edge of the countersink (the thread
+        crests; before any thread advance)."""
+        rb, r1 = self.bolt_diameter_m / 2, self.minor_diameter_m / 2
+        h = min(max(r1 - lateral_m, 0.0), rb)
+        if self.bolt_end == "rounded":
+            return self.countersink_depth_m + rb - math.sqrt(rb * rb - h * h)
+        # chamfer (a cone from r_p at the end to rb) on the crest edge at horizontal distance h from the axis
+        r_p = self.end_diameter_m / 2
+        below = 0.0 if h <= r_p else (h - r_p) / math.tan(math.radians(self.bolt_chamfer_deg))
+        return self.countersink_depth_m + min(below, self.chamfer_height_m)
+
+    def _ring(self, body, name: str, r_in: float, r_out: float, z_top: float, z_bot: float, n: int, collision, fr, rgba):
+        """n boxes whose inner faces form an n-gon of apothem r_in (corners overlap the neighbours)."""
+        w = r_out * math.tan(math.pi / n) * 1.05
+        for k in range(n):
+            phi = 2 * math.pi * k / n
+            rc = (r_in + r_out) / 2
+            g = body.add_geom(name=f"{name}{k}", type=mujoco.mjtGeom.mjGEOM_BOX,
+                              size=[(r_out - r_in) / 2, w, (z_top - z_bot) / 2],
+                              pos=[rc * math.cos(phi), rc * math.sin(phi), (z_top + z_bot) / 2], rgba=rgba)
+            g.quat = [math.cos(phi / 2), 0.0, 0.0, math.sin(phi / 2)]
+            _set(g, collision)
+            g.friction = fr
+            g.priority = 1 if "_nut_" in name else 0
+
+    def _cone(self, body, name: str, r_in: float, r_out: float, z_in: float, slope_rad: float, n: int, collision, fr, rgba,
+              thickness_m: float = 0.002):
+        """n thin slabs whose top faces rise from (r_in, z_in) outwards at ``slope_rad`` to r_out."""
+        half_r = (r_out - r_in) / 2 / math.cos(slope_rad)
+        w = r_out * math.tan(math.pi / n) * 1.05
+        rc = (r_in + r_out) / 2
+        zc = z_in + (rc - r_in) * math.tan(slope_rad) - thickness_m * math.cos(slope_rad)
+        for k in range(n):
+            phi = 2 * math.pi * k / n
+            # slab frame: x radial (tilted up by slope), y tangential, z slab normal
+            Rz = np.array([[math.cos(phi), -math.sin(phi), 0], [math.sin(phi), math.cos(phi), 0], [0, 0, 1]])
+            Ry = np.array([[math.cos(-slope_rad), 0, math.sin(-slope_rad)], [0, 1, 0],
+                           [-math.sin(-slope_rad), 0, math.cos(-slope_rad)]])
+            g = body.add_geom(name=f"{name}{k}", type=mujoco.mjtGeom.mjGEOM_BOX, size=[half_r, w, thickness_m],
+                              pos=[rc * math.cos(phi), rc * math.sin(phi), zc], rgba=rgba)
+            g.quat = _quat_from_R(Rz @ Ry)
+            _set(g, collision)
+            g.friction = fr
+            g.priority = 1 if "_nut_" in name else 0
 
     def build(self, spec: mujoco.MjSpec, collision: dict) -> None:
         p0 = np.asarray(self.p_I_m, float)
@@ -165,54 +251,54 @@ class PegHole:
         r_in = self.hole_diameter_m / 2
         r_out = self.funnel_outer_radius_m
         n = 24
-        th = math.radians(self.chamfer_deg)
         fr = [self.friction, 0.005, 0.0001]
-        # funnel: thin tilted slabs whose top faces rise from the bore edge (z = 0) outwards at chamfer_deg
-        half_r = (r_out - r_in) / 2 / math.cos(th)
-        for k in range(n):
-            phi = 2 * math.pi * k / n
-            rc = (r_in + r_out) / 2
-            w = r_out * math.tan(math.pi / n) * 1.05
-            t = 0.002
-            zc = (rc - r_in) * math.tan(th) - t * math.cos(th)
-            # slab frame: x radial (tilted up by th), y tangential, z slab normal
-            Rz = np.array([[math.cos(phi), -math.sin(phi), 0], [math.sin(phi), math.cos(phi), 0], [0, 0, 1]])
-            Ry = np.array([[math.cos(-th), 0, math.sin(-th)], [0, 1, 0], [-math.sin(-th), 0, math.cos(-th)]])
-            R = Rz @ Ry
-            g = body.add_geom(name=f"scene_{self.name}_funnel{k}", type=mujoco.mjtGeom.mjGEOM_BOX, size=[half_r, w, t],
-                              pos=[rc * math.cos(phi), rc * math.sin(phi), zc], rgba=[0.55, 0.6, 0.7, 1])
-            g.quat = _quat_from_R(R)
-            _set(g, collision)
-            g.friction = fr
-            # bore wall below the edge
-            wb = (r_in + 0.01) * math.tan(math.pi / n) * 1.1
-            g = body.add_geom(name=f"scene_{self.name}_bore{k}", type=mujoco.mjtGeom.mjGEOM_BOX,
-                              size=[0.005, wb, self.bore_depth_m / 2],
-                              pos=[(r_in + 0.005) * math.cos(phi), (r_in + 0.005) * math.sin(phi), -self.bore_depth_m / 2],
-                              rgba=[0.5, 0.55, 0.65, 1])
-            g.quat = _quat_from_R(Rz)
-            _set(g, collision)
-            g.friction = fr
+        # funnel: the upper surface rising from the bore edge (z = 0) outwards at chamfer_deg
+        self._cone(body, f"scene_{self.name}_funnel", r_in, r_out, 0.0, math.radians(self.chamfer_deg), n, collision, fr,
+                   [0.55, 0.6, 0.7, 1])
+        # bore wall below the edge
+        self._ring(body, f"scene_{self.name}_bore", r_in, r_in + 0.01, 0.0, -self.bore_depth_m, n, collision, fr,
+                   [0.5, 0.55, 0.65, 1])
+        # the nut sits on a plate with a clearance hole for the bolt: drawn, not collided
         g = body.add_geom(name=f"scene_{self.name}_base", type=mujoco.mjtGeom.mjGEOM_BOX, size=[r_out, r_out, 0.005],
                           pos=[0, 0, -self.bore_depth_m - self.nut_height_m - 0.005], rgba=[0.45, 0.5, 0.6, 1])
-        _set(g, collision)
-        g = body.add_geom(name=f"scene_{self.name}_nut", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                          size=[self.nut_radius_m, self.nut_height_m / 2, 0], pos=[0, 0, -self.bore_depth_m - self.nut_height_m / 2],
-                          rgba=[0.75, 0.75, 0.2, 1])
-        _set(g, collision)
-        g.friction = fr
-        body.add_site(name=f"scene_{self.name}_nut_face", pos=[0, 0, -self.bore_depth_m], size=[0.003, 0, 0])
-        # the bolt in the socket: from the socket face along z of the spindle
+        _set(g, None)
+        # the nut: flat face ring outside the countersink, countersink cone, thread crests (minor diameter) below
+        z_f = -self.bore_depth_m
+        h_cs = self.countersink_depth_m
+        r_cs, r_1 = self.countersink_diameter_m / 2, self.minor_diameter_m / 2
+        frn = [self.nut_friction, 0.005, 0.0001]  # priority 1 below: the nut's friction, not max(bolt, nut)
+        nut_rgba = [0.75, 0.75, 0.2, 1]
+        self._ring(body, f"scene_{self.name}_nut_face", r_cs, self.nut_radius_m, z_f, z_f - h_cs, n, collision, frn, nut_rgba)
+        self._cone(body, f"scene_{self.name}_nut_countersink", r_1, r_cs, z_f - h_cs,
+                   math.radians(90.0 - self.countersink_deg / 2), n, collision, frn, nut_rgba, thickness_m=0.001)
+        self._ring(body, f"scene_{self.name}_nut_thread", r_1, self.nut_radius_m, z_f - h_cs, z_f - self.nut_height_m, n,
+                   collision, frn, nut_rgba)
+        body.add_site(name=f"scene_{self.name}_nut_face", pos=[0, 0, z_f], size=[0.003, 0, 0])
+        # the bolt in the socket: from the socket face along z of the spindle; its end rounded (radius d/2)
         sp = spec.body("bolt_spindle")
         if sp is None:
             raise ValueError("PegHole needs the bolt installer (end_effector 'bolt') to carry the bolt")
         rb = self.bolt_diameter_m / 2
+        z_end = BOLT_SOCKET_Z_M + self.bolt_length_m
         g = sp.add_geom(name="bolt_shank", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[rb, self.bolt_length_m / 2 - rb / 2, 0],
                         pos=[0, 0, BOLT_SOCKET_Z_M + self.bolt_length_m / 2 - rb / 2], rgba=[0.8, 0.8, 0.82, 1])
         _set(g, dict(contype=2, conaffinity=0))
         g.friction = fr
-        g = sp.add_geom(name="bolt_tip", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[rb, 0, 0],
-                        pos=[0, 0, BOLT_SOCKET_Z_M + self.bolt_length_m - rb], rgba=[0.8, 0.8, 0.82, 1])
+        if self.bolt_end == "rounded":
+            g = sp.add_geom(name="bolt_tip", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[rb, 0, 0],
+                            pos=[0, 0, z_end - rb], rgba=[0.8, 0.8, 0.82, 1])
+        elif self.bolt_end == "chamfered":
+            # convex truncated cone: shank radius down to the end face d_p at the chamfer angle
+            r_p, h_ch = self.end_diameter_m / 2, self.chamfer_height_m
+            nv, h_body = 24, rb  # a body of one radius above the chamfer, overlapping the shank
+            ring = [(math.cos(2 * math.pi * k / nv), math.sin(2 * math.pi * k / nv)) for k in range(nv)]
+            vert = [(rb * c, rb * s_, -h_body) for c, s_ in ring] + [(rb * c, rb * s_, -h_ch) for c, s_ in ring]
+            vert += [(r_p * c, r_p * s_, 0.0) for c, s_ in ring]
+            spec.add_mesh(name="bolt_tip", uservert=[float(x) for v in vert for x in v])
+            g = sp.add_geom(name="bolt_tip", type=mujoco.mjtGeom.mjGEOM_MESH, meshname="bolt_tip",
+                            pos=[0, 0, z_end], rgba=[0.8, 0.8, 0.82, 1])
+        else:
+            raise ValueError(f"PegHole.bolt_end {self.bolt_end!r}: 'chamfered' or 'rounded'")
         _set(g, dict(contype=2, conaffinity=0))
         g.friction = fr
         sp.add_site(name="bolt_tip", pos=[0, 0, BOLT_SOCKET_Z_M + self.bolt_length_m], size=[0.002, 0, 0])
@@ -229,8 +315,13 @@ def _quat_from_R(R: np.ndarray) -> list[float]:
 
 class NutThread:
     """Run-time thread engagement of a ``PegHole`` (call ``update(twin)`` every tick, before
-    stepping). ``engaged``, ``turns`` (tightened turns), ``tilt_rad`` and ``resist_torque_Nm``
-    describe it; the recorded rows see its effect (bolt depth, spindle angle)."""
+    stepping). The bolt end reaches the thread only through contact with the nut's countersink
+    (collision geometry); the first flank catches when the bolt turns in while its end has passed
+    the countersink with its axis within the flank overlap H1 of the nut's axis. From then on a connect constraint
+    whose anchor advances one pitch per spindle turn holds the end on the axis (screw kinematics)
+    and the nut's pieces stop colliding (the thread carries the bolt). ``engaged``, ``turns``
+    (tightened turns), ``tilt_rad``, ``lateral_m`` and ``resist_torque_Nm`` describe it; the
+    recorded rows see its effect (bolt depth, spindle angle)."""
 
     def __init__(self, obj: PegHole, model: mujoco.MjModel, data: mujoco.MjData):
         self.obj = obj
@@ -243,8 +334,9 @@ class NutThread:
         self.qadr, self.dadr = int(j.qposadr[0]), int(j.dofadr[0])
         self.friction0 = float(model.dof_frictionloss[self.dadr])
         self.solimp0 = model.dof_solimp[self.dadr].copy()
-        self.nut_geom = model.geom(f"scene_{obj.name}_nut").id
-        self.nut_coll = (int(model.geom_contype[self.nut_geom]), int(model.geom_conaffinity[self.nut_geom]))
+        prefix = f"scene_{obj.name}_nut_"
+        self.nut_geoms = [i for i in range(model.ngeom) if (model.geom(i).name or "").startswith(prefix)]
+        self.nut_coll = [(int(model.geom_contype[i]), int(model.geom_conaffinity[i])) for i in self.nut_geoms]
         self.reset()
 
     def reset(self) -> None:
@@ -252,12 +344,15 @@ class NutThread:
         d.eq_active[self.eq] = 0
         m.dof_frictionloss[self.dadr] = self.friction0
         m.dof_solimp[self.dadr] = self.solimp0
-        m.geom_contype[self.nut_geom], m.geom_conaffinity[self.nut_geom] = self.nut_coll
+        for i, (ct, ca) in zip(self.nut_geoms, self.nut_coll):
+            m.geom_contype[i], m.geom_conaffinity[i] = ct, ca
         self.engaged = False
         self.turns = 0.0
         self.tilt_rad = 0.0
+        self.lateral_m = math.inf
         self.resist_torque_Nm = 0.0
         self._theta0 = 0.0
+        self._advance0_m = 0.0
 
     def _axial_force(self) -> float:
         d = self.d
@@ -276,14 +371,19 @@ class NutThread:
         self.tilt_rad = math.acos(max(-1.0, min(1.0, float(-u @ a))))
         rel = p_tip - p_face
         depth = -float(rel @ a)
-        lateral = float(np.linalg.norm(rel - (rel @ a) * a))
+        self.lateral_m = float(np.linalg.norm(rel - (rel @ a) * a))
         theta = float(d.qpos[self.qadr])
         if not self.engaged:
-            if depth > -0.0015 and lateral < o.capture_radius_m:
+            # the flank catches only while the bolt turns in; resting, the end sits on the crests (contact)
+            turning = float(d.qvel[self.dadr]) > o.engage_speed_rad_s
+            resting = depth > o.seated_depth_m(self.lateral_m) - o.seat_tolerance_m  # on the crests, not falling in
+            if turning and resting and self.lateral_m < o.thread_overlap_m:
                 self.engaged = True
                 self._theta0 = theta
-                m.geom_contype[self.nut_geom] = 0
-                m.geom_conaffinity[self.nut_geom] = 0
+                self._advance0_m = o.seated_depth_m()  # the thread starts at the crests, on the axis
+                for i in self.nut_geoms:
+                    m.geom_contype[i] = 0
+                    m.geom_conaffinity[i] = 0
                 m.eq_data[self.eq, 0:3] = [0.0, 0.0, BOLT_SOCKET_Z_M + o.bolt_length_m]
                 d.eq_active[self.eq] = 1
                 # a hard friction constraint: a binding thread holds the spindle instead of letting it creep
@@ -291,7 +391,7 @@ class NutThread:
             else:
                 return
         self.turns = max(0.0, (theta - self._theta0) / (2 * math.pi))
-        advance = min(self.turns * o.thread_pitch_m, o.nut_height_m + 0.01)
+        advance = min(self._advance0_m + self.turns * o.thread_pitch_m, o.nut_height_m + 0.01)
         m.eq_data[self.eq, 3:6] = p_face - advance * a
         r_m = 0.45 * o.bolt_diameter_m
         tau = (o.prevailing_torque_Nm + o.thread_friction * r_m * self._axial_force()
