@@ -17,21 +17,27 @@ def mj_step_per_s(duration_s: float = 2.0, config: ModelConfig | None = None, cp
     import time
 
     import mujoco
+    import numpy as np
 
     clock = time.process_time if cpu_time else time.perf_counter
     twin = Twin(TwinConfig(model=config or ModelConfig(), p_IB0_m=(0.0, 0.0, 50.0)))
     hover = twin.hover_rotor_speeds()
     twin.reset(0, rotor_speed_rad_s=hover)
     twin.set_command(rotor_speed_cmd_rad_s=hover)
-    twin.step(0.2)  # the plant's controls in place; then MuJoCo alone
-    m, d = twin.model, twin.data
-    n = 0
-    t0 = clock()
-    while clock() - t0 < duration_s:
-        for _ in range(200):
+    twin.step(0.2)  # the plant's controls in place; then MuJoCo alone, in 0.1 s bursts from this
+    m, d = twin.model, twin.data  # state (held controls would let the rotary joint drift onto its stop)
+    spec = mujoco.mjtState.mjSTATE_INTEGRATION
+    state = np.empty(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, d, state, spec)
+    n, busy = 0, 0.0
+    while busy < duration_s:
+        mujoco.mj_setState(m, d, state, spec)
+        t0 = clock()
+        for _ in range(100):
             mujoco.mj_step(m, d)
-        n += 200
-    return n / (clock() - t0)
+        busy += clock() - t0
+        n += 100
+    return n / busy
 
 
 __all__ = ["END_EFFECTORS", "ModelConfig", "SceneBox", "SceneMesh", "SimulationError", "Twin", "TwinConfig", "build_model", "build_spec", "mj_step_per_s"]
