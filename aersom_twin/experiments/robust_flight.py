@@ -281,8 +281,9 @@ def _fly_variant(job: tuple[str, RobustFlightSchedule, FlightControllerConfig, i
 
 
 def run(seed: int = 0, workers: int | None = None) -> dict:
-    """The test and its ablations (same seed, same pulls). The flights are independent, so they
-    fly in ``workers`` processes (default: one per CPU core, at most one per flight)."""
+    """The test and its ablations (same seed, same pulls). The flights are independent: the
+    ablations fly in ``workers`` processes (default: one per CPU core but one) beside the test
+    flight; ``workers=0`` flies all four here, one after the other."""
     sched = robust_flight_schedule(np.random.default_rng(seed))
     variants = {
         "twin": FlightControllerConfig(),
@@ -291,11 +292,16 @@ def run(seed: int = 0, workers: int | None = None) -> dict:
         "quasi_static_coupling": FlightControllerConfig(coupling_dynamic_terms=False),
     }
     jobs = [(name, sched, cfg, seed) for name, cfg in variants.items()]
-    n_workers = min(len(jobs), workers if workers is not None else (os.cpu_count() or 1))
+    # default: every core but the one the test flight uses
+    n_workers = min(len(jobs) - 1, workers if workers is not None else (os.cpu_count() or 1) - 1)
     t_wall = time.perf_counter()
-    if n_workers > 1:
+    if n_workers >= 1:
+        # the ablations in worker processes while the test flight flies here alone on its core
+        # (its real-time factor is the one reported)
         with ProcessPoolExecutor(n_workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            runs = dict(pool.map(_fly_variant, jobs))
+            pending = pool.map(_fly_variant, jobs[1:])
+            runs = dict([_fly_variant(jobs[0])])
+            runs.update(pending)
     else:
         runs = dict(map(_fly_variant, jobs))
     wall_all = time.perf_counter() - t_wall
@@ -318,7 +324,7 @@ def run(seed: int = 0, workers: int | None = None) -> dict:
         "realtime_factor": round(main["sim_s"] / main["wall_s"], 2),  # the test flight alone
         # all flights (test + ablations) of this command: simulated seconds per wall second
         "experiment_realtime_factor": round(sum(r["sim_s"] for r in runs.values()) / wall_all, 2),
-        "workers": n_workers,
+        "workers": max(n_workers, 0),
         # CPU time of this process: the machine is shared, wall time depends on the others' load
         "realtime_factor_cpu": round(main["sim_s"] / max(main["cpu_s"], 1e-9), 2),
         "pulls": [
