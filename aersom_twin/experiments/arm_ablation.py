@@ -12,12 +12,22 @@ desired-length trajectory, not as a step; ``control.arm`` docstring):
 * ``pid``:         PID with ``K_P_FIXED``, no feedforward.
 
 The EUPI models come from the isotonic test on the same twin (``experiments.hysteresis``). The
-Sarsa value table starts at zero and is learned on ``TRAIN_TARGETS`` random targets (other
-points, drawn from the seed) before the evaluation, and keeps learning online during it, as the
-paper's controller does; the learned table is part of the report. Metrics use the true tip
+Sarsa value table starts at the designed prior (``control.arm._sarsa``) and is learned on
+``TRAIN_TARGETS`` random targets (other points, drawn from the seed, exploring at
+``TRAIN_EPSILON``) before the evaluation, and keeps learning online during it at the operating
+epsilon (``SarsaConfig``, 0.05), as the paper's controller does; the learned table is part of the report. Metrics use the true tip
 (ground truth) in S0: RMS of the tip error over the whole run, the settling time (after each
 target switch, until the error stays within ``SETTLE_BAND_MM``; the segment length if never),
 and the final error (mean over the last second of each segment), each averaged over targets.
+
+Where the differences come from (seed 0, measured): ~97 % of the feedforward modes' mean-square
+error is the first 0.3 s after a switch, the chambers' pneumatic lag, which no gain changes (15.0 mm of the 15.3 for
+both feedforward modes); the rest is the tip rebound after the switch and the approach tail. The
+feedforward + fixed-gain modes trade the two through k_p (table below), and the Sarsa design of
+``control.arm`` wins both by being soft where the arm runs ahead of the shaped reference (2-8 mm
+length error) and stiff within +-2 mm of it. The margins are small (RMS 0.006-0.11 mm, settling
+0.02-0.18 s on seeds 0-5) because the common reference and lag set most of both figures; the
+settling time moves by +-0.1 s with the exploration draws alone.
 """
 
 from __future__ import annotations
@@ -50,6 +60,12 @@ TRAIN_EPSILON = 0.1
 # (seed 0, shaped reference, led feedforward): 0.1 -> RMS 15.26 mm / settling 2.42 s, 0.3 ->
 # 15.27 / 2.23, 0.45 -> 15.32 / 2.02 (a trade-off, no single best: the middle is taken; an
 # earlier scan without shaping oscillated from 0.9). Plain PID gets the same value.
+# Rescanned on seeds 0/1/2 (RMS mm / settling s), PID + EUPI: 0.05 -> 15.25/2.48, 15.26/2.40,
+# 15.23/2.45; 0.2 -> 15.26/2.30, 15.28/2.30, 15.23/2.18; 0.3 -> 15.27/2.23, 15.30/2.22,
+# 15.25/2.18; 0.45 -> 15.32/2.02, 15.33/1.83, 15.30/1.92; 0.6 -> 15.37/1.98, 15.39/1.82,
+# 15.35/1.83. Plain PID trades the other way (0.05 -> 37.4/3.5, 0.3 -> 36.5/3.7, 0.6 -> 35.6/
+# 4.0 on each seed). Still no single best; rl_adaptive does not beat every point of the PID +
+# EUPI front (0.05 has 0.01 mm less RMS on seed 0, 0.45 settles faster), it beats the taken one.
 K_P_FIXED = 0.3
 CONTROLLERS = ("rl_adaptive", "pid_eupi", "pid")
 
@@ -94,7 +110,11 @@ def train_agent(models, seed: int, agent: SarsaAgent | None = None) -> SarsaAgen
         lengths = np.array([EUPIModel(m).peek(float(pi)) for m, pi in zip(models, p)])
         twin.set_arm_target(forward_kinematics(lengths)[1])
         twin.step(TRAIN_SEGMENT_S)
-    return ctl.agent
+    # hand the learned table on under the operating Sarsa settings: the agent's own config sets
+    # epsilon, so returning the training agent kept exploring at TRAIN_EPSILON in the evaluation
+    trained = SarsaAgent(controller_config("rl_adaptive").sarsa, values=ctl.agent.V)
+    trained.n_updates = ctl.agent.n_updates
+    return trained
 
 
 def track(ctl: ArmController, seed: int, targets: list[np.ndarray], segment_s: float = SEGMENT_S) -> np.ndarray:
