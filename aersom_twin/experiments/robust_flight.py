@@ -30,7 +30,7 @@ from aersom_twin.control.flight import FlightController, FlightControllerConfig
 from aersom_twin.experiments import render_rows
 from aersom_twin.geometry import rpy_from_matrix
 from aersom_twin.interfaces import ExternalForce, FlightReference
-from aersom_twin.params import MANIPULATOR, VEHICLE
+from aersom_twin.params import VEHICLE
 
 # Table_Exp1 of the paper (cm, deg), intervals of its note.
 INTERVALS_S: dict[str, tuple[float, float]] = {

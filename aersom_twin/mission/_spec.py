@@ -10,7 +10,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import types
-import typing
 from dataclasses import MISSING
 from typing import Any, Literal, Union, get_args, get_origin, get_type_hints
 

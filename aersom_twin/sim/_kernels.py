@@ -198,6 +198,67 @@ def gear_friction(qd, friction_Nm, regularization_rad_s):
     return -friction_Nm * (1.0 if s > 1.0 else -1.0 if s < -1.0 else s)
 
 
+# motion-capture sampler state of a Twin (int64 ``mc_i``: samples taken, noise rows used; float
+# ``mc_f``: next sample time, period, position / attitude / tip noise sigma, noise on)
+MI_COUNT, MI_NOISE, MI_PULLED, MI_SIZE = range(4)
+MF_NEXT, MF_PERIOD, MF_SIG_P, MF_SIG_A, MF_SIG_TIP, MF_NOISE_ON, MF_SIZE = range(7)
+
+
+@njit(**_JIT)
+def _mat3_mul(A, B, out):
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
+
+
+@njit(**_JIT)
+def mocap_sample(t, qpos, q_free, site_xpos, xpos, xmat, site_tip, base, mc_i, mc_f, ring_t, ring_p, ring_R, ring_tip,
+                 noise, tip_noise):
+    """One OptiTrack sample into the ring (index = samples taken mod capacity): the vehicle's
+    position and attitude (free joint) and the arm tip in S0, with noise from the pre-drawn
+    standard normals (rows of ``noise``: 3 position, 3 attitude; ``tip_noise``: 3) when on; the
+    attitude noise as R Rz(a_z) Ry(a_y) Rx(a_x)."""
+    i = mc_i[MI_COUNT] % ring_t.shape[0]
+    mc_i[MI_COUNT] += 1
+    ring_t[i] = t
+    w, x, y, z = qpos[q_free + 3], qpos[q_free + 4], qpos[q_free + 5], qpos[q_free + 6]
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    if not (n >= 1e-12 and math.isfinite(n)):
+        n = math.nan  # a broken attitude reads as NaN: the flight controller stops with a clear message
+    w, x, y, z = w / n, x / n, y / n, z / n
+    R = np.empty((3, 3))
+    R[0, 0], R[0, 1], R[0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)
+    R[1, 0], R[1, 1], R[1, 2] = 2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)
+    R[2, 0], R[2, 1], R[2, 2] = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
+    d0, d1, d2 = site_xpos[site_tip, 0] - xpos[base, 0], site_xpos[site_tip, 1] - xpos[base, 1], site_xpos[site_tip, 2] - xpos[base, 2]
+    R0 = xmat[base]
+    tip0 = R0[0] * d0 + R0[3] * d1 + R0[6] * d2  # R_I,S0^T (p_tip - p_S0)
+    tip1 = R0[1] * d0 + R0[4] * d1 + R0[7] * d2
+    tip2 = R0[2] * d0 + R0[5] * d1 + R0[8] * d2
+    p0, p1, p2 = qpos[q_free], qpos[q_free + 1], qpos[q_free + 2]
+    if mc_f[MF_NOISE_ON] != 0.0:
+        k = mc_i[MI_NOISE]
+        mc_i[MI_NOISE] += 1
+        sp, sa, st = mc_f[MF_SIG_P], mc_f[MF_SIG_A], mc_f[MF_SIG_TIP]
+        p0, p1, p2 = p0 + sp * noise[k, 0], p1 + sp * noise[k, 1], p2 + sp * noise[k, 2]
+        ax, ay, az = sa * noise[k, 3], sa * noise[k, 4], sa * noise[k, 5]
+        c, s_ = math.cos(az), math.sin(az)
+        Rz = np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
+        c, s_ = math.cos(ay), math.sin(ay)
+        Ry = np.array([[c, 0.0, s_], [0.0, 1.0, 0.0], [-s_, 0.0, c]])
+        c, s_ = math.cos(ax), math.sin(ax)
+        Rx = np.array([[1.0, 0.0, 0.0], [0.0, c, -s_], [0.0, s_, c]])
+        T1 = np.empty((3, 3))
+        _mat3_mul(R, Rz, T1)
+        _mat3_mul(T1, Ry, R)
+        _mat3_mul(R, Rx, T1)
+        R[:, :] = T1
+        tip0, tip1, tip2 = tip0 + st * tip_noise[k, 0], tip1 + st * tip_noise[k, 1], tip2 + st * tip_noise[k, 2]
+    ring_p[i, 0], ring_p[i, 1], ring_p[i, 2] = p0, p1, p2
+    ring_R[i, :, :] = R
+    ring_tip[i, 0], ring_tip[i, 1], ring_tip[i, 2] = tip0, tip1, tip2
+
+
 # ExternalForce table of a Twin: one row per disturbance
 D_START, D_DURATION, D_RAMP, D_BODY, D_FX, D_FY, D_FZ, D_PX, D_PY, D_PZ, D_ON_VEHICLE, D_SIZE = range(12)
 
@@ -269,7 +330,7 @@ def apply_disturbances(t, table, dstate, tip_F, tip_site, tip_body, vehicle, xfr
 
 @njit(**_JIT)
 def twin_steps(
-    n, t, skip_pneumatics_first, t_next_flight, t_next_arm, t_next_pressure, t_next_mocap,
+    n, t, skip_pneumatics_first, t_next_flight, t_next_arm, t_next_pressure,
     p_cmd, jam, layer_mode, kf, qc, eta_target, dist_table,
     # the rest is fixed for a Twin (its arrays are updated in place)
     dt, m_ptr, d_ptr,
@@ -278,10 +339,11 @@ def twin_steps(
     omega, w_cmd, motor_a, ctrl_rotor, c_F,
     sv, sp, qpos, qvel, qadr_rot, dadr_rot, ctrl, act_servo, act_friction, friction_Nm, friction_reg,
     dstate, tip_F, tip_site, tip_body, vehicle, xfrc, xpos, xmat, xipos, site_xpos, ext,
+    q_free, base, mc_i, mc_f, ring_t, ring_p, ring_R, ring_tip, noise, tip_noise,
 ):
-    """Up to ``n`` physics steps (plant, external forces, ``mj_step``) from time ``t``; stops
-    early before a step at which a controller or the pressure sampler is due, right after a step
-    at which a mocap sample is due, or (code JAM_SWITCH) when the layer pressure crosses a jam
+    """Up to ``n`` physics steps (plant, external forces, ``mj_step``, motion-capture samples)
+    from time ``t``; stops early before a step at which a controller or the pressure sampler is
+    due, when the mocap ring or its noise rows need Python, or (code JAM_SWITCH) when the layer pressure crosses a jam
     threshold, after that step's pneumatics (Python switches the layer, then calls again with
     ``skip_pneumatics_first``). Returns (steps completed, time, code)."""
     k = 0
@@ -312,6 +374,11 @@ def twin_steps(
         _mj_step(m_ptr, d_ptr)
         t = t + dt  # what mj_step did to d.time
         k += 1
-        if t + 1e-9 >= t_next_mocap:
-            break
+        if t + 1e-9 >= mc_f[MF_NEXT]:  # the step after which a mocap sample is due
+            mc_f[MF_NEXT] += mc_f[MF_PERIOD]
+            mocap_sample(t, qpos, q_free, site_xpos, xpos, xmat, tip_site, base, mc_i, mc_f, ring_t, ring_p, ring_R,
+                         ring_tip, noise, tip_noise)
+            # hand back before the ring could overwrite unread samples or the noise runs out
+            if mc_i[MI_COUNT] - mc_i[MI_PULLED] >= ring_t.shape[0] or mc_i[MI_NOISE] >= noise.shape[0]:
+                break
     return k, t, DONE

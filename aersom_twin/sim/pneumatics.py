@@ -8,13 +8,10 @@ The per-step arithmetic is compiled (sim/_kernels.py); the Twin steps it at the 
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from aersom_twin.params import PNEUMATICS, SOFT_ARM, PneumaticsParams, SoftArmParams
 from aersom_twin.sim import _kernels as _k
-from aersom_twin.sim._kernels import SETTLED_KPA
 
 
 class PlayOperators:

@@ -50,10 +50,4 @@ class ServoModel:
         return float(_k.servo_torque(self.sv, self.sp, float(target_rad), float(q), float(qd), float(dt)))
 
 
-def gear_friction_Nm(qd_rad_s: float, friction_Nm: float, regularization_rad_s: float) -> float:
-    """Joint-side Coulomb friction of the gear train, opposing the joint speed, linear below
-    ``regularization_rad_s`` (a stiff viscous band that holds the joint like stiction does)."""
-    return float(_k.gear_friction(float(qd_rad_s), float(friction_Nm), float(regularization_rad_s)))
-
-
-__all__ = ["ServoModel", "gear_friction_Nm"]
+__all__ = ["ServoModel"]

@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 
 from aersom_twin.arm import arc_from_lengths, inverse_kinematics
-from aersom_twin.geometry import matrix_from_quat, rot_x, rot_y, rot_z
+from aersom_twin.geometry import matrix_from_quat, rot_z
 from aersom_twin.interfaces import (
     ArmLoop,
     Command,
@@ -37,7 +37,7 @@ from aersom_twin.sim import _kernels as _k
 from aersom_twin.sim.jamming import StiffeningLayer, _as_slice
 from aersom_twin.sim.model import ModelConfig, build_model
 from aersom_twin.sim.pneumatics import PneumaticsPlant, sense_pressure
-from aersom_twin.sim.servo import ServoModel, gear_friction_Nm
+from aersom_twin.sim.servo import ServoModel
 from aersom_twin.vehicle import Allocation
 
 ENCODER_TICKS_PER_REV = 4096  # Dynamixel XH540 absolute encoder
@@ -57,6 +57,10 @@ def _quat_mat(q: np.ndarray) -> np.ndarray:
             [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
         ]
     )
+
+
+MOCAP_RING = 8  # samples the compiled loop may take before Python reads them (it stops then)
+MOCAP_NOISE_ROWS = 256  # noise rows drawn at a time (~2 s of samples at 120 Hz)
 
 
 class SimulationError(RuntimeError):
@@ -168,6 +172,12 @@ class Twin:
         self._tip_force_I = np.zeros(3)
         self._dist_state = np.zeros(2)
         self._ext_wrench_B = np.zeros(6)
+        # motion capture: the compiled loop samples into a small ring from pre-drawn noise rows
+        self._mc_i = np.zeros(_k.MI_SIZE, np.int64)
+        self._mc_f = np.zeros(_k.MF_SIZE)
+        self._mc_ring = (np.zeros(MOCAP_RING), np.zeros((MOCAP_RING, 3)), np.zeros((MOCAP_RING, 3, 3)), np.zeros((MOCAP_RING, 3)))
+        self._mc_noise = np.zeros((MOCAP_NOISE_ROWS, 6))
+        self._mc_tip_noise = np.zeros((MOCAP_NOISE_ROWS, 3))
         self._w_lo, self._w_hi = vp.rotor_speed_min_rad_s, vp.rotor_speed_max_rad_s
         self._wcmd_src = None
         self._wcmd = np.zeros(6)
@@ -247,7 +257,10 @@ class Twin:
         self._ext_wrench_B[:] = 0.0
         self._next_flight = 0.0
         self._next_arm = 0.0
-        self._next_mocap = 0.0
+        mc = cfg.mocap
+        self._mc_i[:] = 0
+        self._mc_f[:] = (0.0, 1.0 / mc.rate_hz, mc.position_noise_m, mc.attitude_noise_rad, cfg.tip_noise_m, float(cfg.sensor_noise))
+        self._draw_mocap_noise()
         self._next_pressure = 0.0
         self._mocap_queue: deque = deque()
         self._mocap_avail: list = []
@@ -263,7 +276,7 @@ class Twin:
         self._ctrl_rotor[:] = self.omega * self.omega * self._cF
         self._apply_tool_controls(self.command)
         mujoco.mj_forward(m, d)
-        self._sample_mocap(force=True)
+        self._sample_mocap_now()
         self._sample_pressure()
         return self.state()
 
@@ -412,22 +425,32 @@ class Twin:
         new.__dict__.update(changes)
         self.command = new
 
-    def _sample_mocap(self, force: bool = False) -> None:
-        d, mc = self.data, self.config.mocap
-        t = d.time
-        if not force and t + 1e-9 < self._next_mocap:
-            return
-        self._next_mocap = t + 1.0 / mc.rate_hz if force else self._next_mocap + 1.0 / mc.rate_hz
-        q = self._qadr_free
-        p = d.qpos[q:q + 3].copy()
-        R = _quat_mat(d.qpos[q + 3:q + 7])
-        tip = self._p_S0S1()
-        if self.config.sensor_noise:
-            p = p + self._rng_mocap.normal(0.0, mc.position_noise_m, 3)
-            a = self._rng_mocap.normal(0.0, mc.attitude_noise_rad, 3)
-            R = R @ rot_z(a[2]) @ rot_y(a[1]) @ rot_x(a[0])
-            tip = tip + self._rng_tip.normal(0.0, self.config.tip_noise_m, 3)
-        self._mocap_queue.append((t, p, R, tip))
+    def _draw_mocap_noise(self) -> None:
+        """The next rows of standard normals: position + attitude from the mocap stream, the tip
+        marker's from its own (the same numbers, in the same order, as drawing per sample)."""
+        self._mc_noise[:] = self._rng_mocap.standard_normal(self._mc_noise.shape)
+        self._mc_tip_noise[:] = self._rng_tip.standard_normal(self._mc_tip_noise.shape)
+        self._mc_i[_k.MI_NOISE] = 0
+
+    def _sample_mocap_now(self) -> None:
+        """A sample at the current time (reset), the next one a period later."""
+        d = self.data
+        self._mc_f[_k.MF_NEXT] = d.time + self._mc_f[_k.MF_PERIOD]
+        _k.mocap_sample(d.time, self._qpos, int(self._qadr_free), self._site_xpos, d.xpos, d.xmat, int(self._site_tip),
+                        int(self._id_base), self._mc_i, self._mc_f, *self._mc_ring, self._mc_noise, self._mc_tip_noise)
+        self._pull_mocap()
+
+    def _pull_mocap(self) -> None:
+        """New samples from the ring into the latency queue; fresh noise rows when used up."""
+        mi = self._mc_i
+        ring_t, ring_p, ring_R, ring_tip = self._mc_ring
+        n_ring = ring_t.shape[0]
+        while mi[_k.MI_PULLED] < mi[_k.MI_COUNT]:
+            i = int(mi[_k.MI_PULLED]) % n_ring
+            self._mocap_queue.append((float(ring_t[i]), ring_p[i].copy(), ring_R[i].copy(), ring_tip[i].copy()))
+            mi[_k.MI_PULLED] += 1
+        if mi[_k.MI_NOISE] >= self._mc_noise.shape[0]:
+            self._draw_mocap_noise()
         self._release_mocap()
 
     def _release_mocap(self) -> None:
@@ -479,8 +502,8 @@ class Twin:
                 continue
             done += k
             break
-        if d.time + 1e-9 >= self._next_mocap:
-            self._sample_mocap()
+        if self._mc_i[_k.MI_PULLED] < self._mc_i[_k.MI_COUNT]:
+            self._pull_mocap()
         self._nstep += done
         if self._nstep >= self._next_check:  # every 10 steps, and at the end of every step() call
             self._next_check = self._nstep + 10
@@ -497,7 +520,7 @@ class Twin:
         return _k.twin_steps(
             n, t, skip_pneu,
             self._next_flight if self.flight is not None else math.inf, self._next_arm if self.arm is not None else math.inf,
-            self._next_pressure, self._next_mocap,
+            self._next_pressure,
             self._as_f64(cmd.chamber_pressure_cmd_kpa), bool(cmd.jam), mode, kf, qc, float(cmd.eta_target_rad), self._dist_table,
             *self._kernel_args,
         )
@@ -520,6 +543,7 @@ class Twin:
             self._ctrl, int(self._act_servo), int(self._act_friction), self._friction_Nm, self._friction_reg,
             self._dist_state, self._tip_force_I, int(self._site_tip), int(self.model.site_bodyid[self._site_tip]),
             int(self._id_vehicle), d.xfrc_applied, d.xpos, d.xmat, d.xipos, d.site_xpos, self._ext_wrench_B,
+            int(self._qadr_free), int(self._id_base), self._mc_i, self._mc_f, *self._mc_ring, self._mc_noise, self._mc_tip_noise,
         )
 
     @staticmethod
@@ -563,7 +587,6 @@ class Twin:
         return np.full(3, self.config.model.soft_arm.length_m)
 
     def _vehicle_pose(self) -> VehiclePose:
-        d = self.data
         q, v = self._qadr_free, self._dadr_free
         qpos, qvel = self._qpos, self._qvel
         R = _quat_mat(qpos[q + 3:q + 7])
