@@ -234,3 +234,29 @@ def test_controller_holds_its_command_while_jammed():
     for _ in range(20):
         np.testing.assert_array_equal(ctl.update(s_j, target), u0)
     assert not np.array_equal(ctl.update(sensors(l), target), u0)  # released: integrates again
+
+
+def test_trained_agent_is_handed_on_at_the_operating_epsilon(monkeypatch):
+    from aersom_twin.experiments import arm_ablation as A
+
+    class BenchPlant:  # the synthetic plant above behind the twin calls train_agent makes
+        def __init__(self):
+            self.plant = Plant(np.random.default_rng(3))
+            self.l = self.plant.l
+
+        def set_loops(self, arm):
+            self.arm = arm
+
+        def set_arm_target(self, p):
+            self.target = p
+
+        def step(self, t_s):
+            for _ in range(int(round(t_s * 20))):
+                self.l = self.plant.step(self.arm.update(sensors(self.l), self.target))
+
+    monkeypatch.setattr(A, "make_bench_twin", lambda seed, *a: BenchPlant())
+    monkeypatch.setattr(A, "TRAIN_TARGETS", 2)
+    agent = A.train_agent([identified()] * 3, seed=0)
+    assert agent.config.epsilon == SarsaConfig().epsilon != A.TRAIN_EPSILON
+    assert agent.n_updates > 0
+    assert not np.array_equal(agent.V, np.array(SarsaConfig().prior))

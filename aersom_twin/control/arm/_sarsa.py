@@ -26,12 +26,14 @@ policy's choice in S', not a function of A, so an action-dependent reward term d
 two actions of a state; only their effect on the next state does. At 20 Hz that effect is
 nearly nil (a gain change needs ~0.25 s, the chambers' evacuation lag, to move the length), so
 the value of the action the greedy branch already takes climbs with every visit while the other
-one is only updated by the epsilon branch: the initial table decides which action a state keeps
-(with V = 0 and ties to the first, S3/S5 kept the soft A2 on every seed tried). The initial table
-is therefore a designed prior, ``DEFAULT_PRIOR``: +10 (one step's reward in S4, small next to the
-~60-70 the visited entries reach after training) on the action the gain design below prefers:
-A1 in S1/S2/S6/S7, A3 in S3/S4/S5. Learning still updates every entry and can overturn a prior
-where the other action earns more; it is not what picks the gain schedule.
+one is only updated by the epsilon branch: the initial table mostly decides which action a state
+keeps. With V = 0 and ties to the first, the first-listed soft A2 was kept in 5 of the 6 S3/S5
+tables of ablation seeds 0-2, although the stiff A3 measured better there. The initial table is
+therefore a designed prior, ``DEFAULT_PRIOR``: +10 (one step's reward in S4, small next to the
+~60-70 the visited entries reach after training) on the action the gain design of ``_controller``
+prefers: A1 in S1/S2/S6/S7, A3 in S3/S4/S5. Learning still updates every entry and can overturn
+a prior where the other action earns more; it is not what picks the gain schedule (the +1 for A4
+in S4 above is inert for the same reason).
 
 numpy only. The value table saves to / loads from ``.npz`` or ``.json``.
 """
