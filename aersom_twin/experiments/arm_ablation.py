@@ -25,8 +25,8 @@ error is the first 0.3 s after a switch, the chambers' pneumatic lag, which no g
 both feedforward modes); the rest is the tip rebound after the switch and the approach tail. The
 feedforward + fixed-gain modes trade the two through k_p (table below), and the Sarsa design of
 ``control.arm`` wins both by being soft where the arm runs ahead of the shaped reference (2-8 mm
-length error) and stiff within +-2 mm of it. The margins are small (RMS 0.006-0.11 mm, settling
-0.02-0.18 s on seeds 0-5) because the common reference and lag set most of both figures; the
+length error) and stiff within +-2 mm of it. The margins are small (RMS 0.02-0.11 mm, settling
+0.03-0.13 s on seeds 0-5) because the common reference and lag set most of both figures; the
 settling time moves by +-0.1 s with the exploration draws alone.
 """
 
@@ -60,12 +60,13 @@ TRAIN_EPSILON = 0.1
 # (seed 0, shaped reference, led feedforward): 0.1 -> RMS 15.26 mm / settling 2.42 s, 0.3 ->
 # 15.27 / 2.23, 0.45 -> 15.32 / 2.02 (a trade-off, no single best: the middle is taken; an
 # earlier scan without shaping oscillated from 0.9). Plain PID gets the same value.
-# Rescanned on seeds 0/1/2 (RMS mm / settling s), PID + EUPI: 0.05 -> 15.25/2.48, 15.26/2.40,
-# 15.23/2.45; 0.2 -> 15.26/2.30, 15.28/2.30, 15.23/2.18; 0.3 -> 15.27/2.23, 15.30/2.22,
-# 15.25/2.18; 0.45 -> 15.32/2.02, 15.33/1.83, 15.30/1.92; 0.6 -> 15.37/1.98, 15.39/1.82,
-# 15.35/1.83. Plain PID trades the other way (0.05 -> 37.4/3.5, 0.3 -> 36.5/3.7, 0.6 -> 35.6/
-# 4.0 on each seed). Still no single best; rl_adaptive does not beat every point of the PID +
-# EUPI front (0.05 has 0.01 mm less RMS on seed 0, 0.45 settles faster), it beats the taken one.
+# Rescanned on seeds 0/1/2 (RMS mm / settling s, plant of ccaeadb), PID + EUPI: 0.05 -> 15.25/
+# 2.50, 15.25/2.35, 15.23/2.35; 0.2 -> 15.26/2.30, 15.28/2.28, 15.23/2.20; 0.3 -> 15.28/2.18,
+# 15.30/2.20, 15.26/2.18; 0.45 -> 15.31/2.03, 15.34/2.03, 15.31/1.92; 0.6 -> 15.37/1.90,
+# 15.40/1.83, 15.37/1.72. Plain PID trades the other way (0.05 -> 37.4/3.5, 0.3 -> 36.5/3.7,
+# 0.6 -> 35.6/4.1 on each seed). Still no single best; rl_adaptive (15.26/2.13, 15.22/2.17,
+# 15.22/2.12) beats the taken 0.3, not every point of the PID + EUPI front (0.05 has 0.01 mm
+# less RMS on seed 0; 0.45 and 0.6 settle faster at 0.05-0.15 mm more RMS).
 K_P_FIXED = 0.3
 CONTROLLERS = ("rl_adaptive", "pid_eupi", "pid")
 

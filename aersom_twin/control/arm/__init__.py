@@ -11,6 +11,7 @@ import numpy as np
 from aersom_twin.control.arm._controller import DEFAULT_ACTIONS, MODES, ArmController, ArmControllerConfig, proportional_gain
 from aersom_twin.control.arm._sarsa import (
     ALLOWED_ACTIONS,
+    DEFAULT_PRIOR,
     N_ACTIONS,
     N_STATES,
     SarsaAgent,
@@ -49,6 +50,7 @@ def arm_controller_us(n: int = 2000) -> float:
 __all__ = [
     "ALLOWED_ACTIONS",
     "DEFAULT_ACTIONS",
+    "DEFAULT_PRIOR",
     "MODES",
     "N_ACTIONS",
     "N_STATES",
