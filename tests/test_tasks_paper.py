@@ -8,7 +8,7 @@ from aersom_twin.experiments import paper
 
 
 def _line(peak, conv, att_std, status="completed"):
-    part = {"mean_peak_cm": peak, "mean_convergence_s": conv, "events": 3, "att_std_deg": att_std, "att_q95_deg": 3 * att_std,
+    part = {"mean_peak_cm": peak, "mean_convergence_s": conv, "mean_peak_x_cm": 0.9 * peak, "mean_convergence_x_s": conv, "events": 3, "att_std_deg": att_std, "att_q95_deg": 3 * att_std,
             "att_mean_deg": att_std}
     return {"status": status, "reason": "", "pushes": part, "servo_pulls": part, "vertical_pulls": part}
 
@@ -25,8 +25,10 @@ def test_paper_is_registered_and_rows_follow_the_numbers():
     }
     rows = paper.mission_rows(missions)
     by = {r["quantity"]: r for r in rows}
-    peak = next(r for q, r in by.items() if q.startswith("peak position deviation") and "mean over" in q)
+    peak = next(r for q, r in by.items() if q.startswith("peak position deviation (norm)") and "mean over" in q)
     assert peak["agrees"] and "jammed 3.0 / unjammed 2.0" in peak["twin"]
+    peak_x = next(r for q, r in by.items() if q.startswith("peak e_x deviation (the paper's curve)"))
+    assert peak_x["agrees"] and "jammed 2.7 / unjammed 1.8" in peak_x["twin"]
     assert all(r["agrees"] for q, r in by.items() if "soft (" in q and "spread" in q)
     held = next(r for q, r in by.items() if q.startswith("line_grasp_rigid: line held"))
     assert not held["agrees"] and held["twin"] == "0/5"
@@ -39,7 +41,7 @@ def test_paper_is_registered_and_rows_follow_the_numbers():
         json.dumps(r)
     # the other way round disagrees
     swapped = dict(missions, line_grasp=missions["line_grasp_unjammed"], line_grasp_unjammed=missions["line_grasp"])
-    peak2 = next(r for r in paper.mission_rows(swapped) if r["quantity"].startswith("peak position deviation") and "paired" in r["quantity"])
+    peak2 = next(r for r in paper.mission_rows(swapped) if r["quantity"].startswith("peak e_x deviation") and "paired" in r["quantity"])
     assert not peak2["agrees"]
 
 
@@ -70,3 +72,16 @@ def test_reports_merge_without_rerunning(tmp_path, monkeypatch):
     assert bench_row in rep["rows"]
     assert any(r["quantity"].startswith("jam-then-unjam success") and r["twin"] == "2/2" for r in rep["rows"])
     assert "paper" in paper.render(rep) or rep["total"] == len(rep["rows"])
+
+
+def test_horizontal_grasp_rows_compare_soft_and_rigid_attitude_spread():
+    soft = [_line(1.0, 1.0, 0.3)] * 5
+    rigid = [_line(1.0, 1.0, 0.5)] * 4 + [_line(1.0, 1.0, 0.9, "failed")]
+    rows = paper.mission_rows({"line_grasp_horizontal": soft, "line_grasp_horizontal_rigid": rigid})
+    spread = [r for r in rows if r["experiment"].startswith("line grasping, horizontal") and "spread" in r["quantity"]]
+    assert len(spread) == 2 and all(r["agrees"] for r in spread)
+    assert "soft 0.3 (n=5) / rigid 0.58 (n=5)" in spread[0]["twin"]
+    held = {r["quantity"].split(":")[0]: r for r in rows if "line held" in r["quantity"]}
+    assert held["line_grasp_horizontal"]["agrees"] and not held["line_grasp_horizontal_rigid"]["agrees"]
+    swapped = paper.mission_rows({"line_grasp_horizontal": rigid, "line_grasp_horizontal_rigid": soft})
+    assert not any(r["agrees"] for r in swapped if "spread" in r["quantity"])

@@ -1,7 +1,8 @@
 """``aersom-twin experiment paper``: every reproduced experiment of the paper, side by side.
 
 Runs the bench experiments registered in ``experiments.EXPERIMENTS`` (each its own ``run(seed)``)
-and the manipulation missions of issue 8 (``missions/line_grasp*.yaml``, ``blade_contact*.yaml``,
+and the manipulation missions of issue 8 (``missions/line_grasp*.yaml`` (top and horizontal grasp),
+``blade_contact*.yaml``,
 ``peg_in_hole*.yaml``) over ``N_SEEDS`` seeds (seed .. seed + N_SEEDS - 1; env
 ``AERSOM_PAPER_SEEDS`` overrides), in parallel worker processes (env ``AERSOM_PAPER_WORKERS``, default
 the CPU count), and reports one row per
@@ -34,6 +35,7 @@ MISSIONS_DIR = Path(__file__).resolve().parents[2] / "missions"
 VARIANTS = {
     "line_grasp": "line_grasp.yaml", "line_grasp_unjammed": "line_grasp_unjammed.yaml",
     "line_grasp_rigid": "line_grasp_rigid.yaml",
+    "line_grasp_horizontal": "line_grasp_horizontal.yaml", "line_grasp_horizontal_rigid": "line_grasp_horizontal_rigid.yaml",
     "blade_contact": "blade_contact.yaml", "blade_contact_unjammed": "blade_contact_unjammed.yaml",
     "peg_in_hole": "peg_in_hole.yaml", "peg_in_hole_unjammed": "peg_in_hole_unjammed.yaml",
 }
@@ -63,6 +65,7 @@ def mission_summary(variant: str, metrics: dict, status: str, reason: str) -> di
             s = m.get("summary", {})
             att = m.get("attitude_error_deg", {}).get("norm", {})
             out[part] = {"mean_peak_cm": s.get("mean_peak_cm"), "mean_convergence_s": s.get("mean_convergence_s"),
+                         "mean_peak_x_cm": s.get("mean_peak_x_cm"), "mean_convergence_x_s": s.get("mean_convergence_x_s"),
                          "events": s.get("events", 0), "att_std_deg": att.get("std"),
                          "att_q95_deg": att.get("quantiles", {}).get("q95"), "att_mean_deg": att.get("mean")}
     elif variant.startswith("blade"):
@@ -182,20 +185,22 @@ def mission_rows(missions: dict) -> list[dict]:
 
     if all(v in missions for v in ("line_grasp", "line_grasp_unjammed", "line_grasp_rigid")):
         E = "line grasping (fig_Exp3)"
-        for key, unit, q in (("mean_peak_cm", "cm", "peak position deviation after ~15 N pushes"),
-                             ("mean_convergence_s", "s", "convergence time (1 cm band) after ~15 N pushes")):
+        for key, unit, q in (("mean_peak_x_cm", "cm", "peak e_x deviation (the paper's curve) after ~15 N pushes"),
+                             ("mean_convergence_x_s", "s", "e_x convergence time (1 cm band) after ~15 N pushes"),
+                             ("mean_peak_cm", "cm", "peak position deviation (norm) after ~15 N pushes"),
+                             ("mean_convergence_s", "s", "convergence time (norm, 1 cm band) after ~15 N pushes")):
             j, u = agg("line_grasp", "pushes", key), agg("line_grasp_unjammed", "pushes", key)
             rows.append(_row(E, f"{q}: unjammed < jammed (mean over {n['line_grasp']} seeds x 3 pushes)", unit,
                              "unjammed smaller", f"jammed {_r(j)} / unjammed {_r(u)}", j is not None and u is not None and u < j))
         held = [i for i, (a, b) in enumerate(zip(missions["line_grasp"], missions["line_grasp_unjammed"]))
                 if a.get("status") == "completed" and b.get("status") == "completed"]
-        for key, unit, q in (("mean_peak_cm", "cm", "peak position deviation after ~15 N pushes"),
-                             ("mean_convergence_s", "s", "convergence time (1 cm band) after ~15 N pushes")):
+        for key, unit, q in (("mean_peak_x_cm", "cm", "peak e_x deviation after ~15 N pushes"),
+                             ("mean_convergence_x_s", "s", "e_x convergence time (1 cm band) after ~15 N pushes")):
             j = _mean([missions["line_grasp"][i]["pushes"].get(key) for i in held])
             u = _mean([missions["line_grasp_unjammed"][i]["pushes"].get(key) for i in held])
             rows.append(_row(E, f"{q}: unjammed < jammed, paired over the {len(held)} seeds where both held the line", unit,
                              "unjammed smaller", f"jammed {_r(j)} / unjammed {_r(u)}", j is not None and u is not None and u < j))
-        E2 = "line grasping (fig_Exp3_2)"
+        E2 = "line grasping, top grasp, fig_Exp3_2 disturbances"
         for part, label in (("pushes", "15 N pushes"), ("servo_pulls", "10 servo pulls (pulley)"),
                             ("vertical_pulls", "vertical pulls 5/10/16 cm")):
             r = agg("line_grasp_rigid", part, "att_std_deg")
@@ -213,6 +218,22 @@ def mission_rows(missions: dict) -> list[dict]:
                                  "< rigid", "deg", "soft smaller", f"soft {_r(s, 3)} / rigid {_r(rr, 3)}",
                                  s is not None and rr is not None and s < rr))
         for v in ("line_grasp", "line_grasp_unjammed", "line_grasp_rigid"):
+            done = sum(1 for r in missions[v] if r.get("status") == "completed")
+            rows.append(_row(E, f"{v}: line held through all disturbances (runs completed)", "runs", "all",
+                             f"{done}/{n[v]}", done == n[v]))
+    if all(v in missions for v in ("line_grasp_horizontal", "line_grasp_horizontal_rigid")):
+        E = "line grasping, horizontal grasp (fig_Exp3_2)"
+        hs, hr = missions["line_grasp_horizontal"], missions["line_grasp_horizontal_rigid"]
+        for part, label in (("servo_pulls", "10 servo pulls (pulley), fig_Exp3_2(a6)"),
+                            ("vertical_pulls", "vertical pulls 5/10/16 cm, fig_Exp3_2(b6)")):
+            s = agg("line_grasp_horizontal", part, "att_std_deg")
+            r = agg("line_grasp_horizontal_rigid", part, "att_std_deg")
+            ns = sum(1 for x in hs if x.get(part, {}).get("att_std_deg") is not None)
+            nr = sum(1 for x in hr if x.get(part, {}).get("att_std_deg") is not None)
+            rows.append(_row(E, f"vehicle attitude error spread (std of |e_R|), {label}: soft (gravity-bent, unjammed) < rigid "
+                             "(mean over the runs that reached it)", "deg", "soft smaller",
+                             f"soft {_r(s, 3)} (n={ns}) / rigid {_r(r, 3)} (n={nr})", s is not None and r is not None and s < r))
+        for v in ("line_grasp_horizontal", "line_grasp_horizontal_rigid"):
             done = sum(1 for r in missions[v] if r.get("status") == "completed")
             rows.append(_row(E, f"{v}: line held through all disturbances (runs completed)", "runs", "all",
                              f"{done}/{n[v]}", done == n[v]))

@@ -124,7 +124,7 @@ LINE_DISTURBANCES = (LinePushes, LineServoPulls, LineVerticalPulls)
 class LineResponse:
     """Vehicle response to the line disturbances: after each disturbance event, the peak position
     deviation (cm, per axis and norm, from the pre-event reference error) and the convergence time
-    (s until the deviation stays within ``band_m``); and the attitude-error distribution (deg:
+    (s until the deviation, norm and x alone, stays within ``band_m``); and the attitude-error distribution (deg:
     quantiles, mean, std, for violin plots) in ``window_s``."""
 
     kind: Literal["line_response"] = spec(doc="metric kind")
@@ -296,10 +296,12 @@ def line_response(met: LineResponse, mission, rows: dict) -> dict:
         out_band = np.nonzero(norm > met.band_m)[0]
         conv = float(t[post][out_band[-1]] - t0) if out_band.size else 0.0
         settled = bool(out_band.size == 0 or out_band[-1] < norm.size - 1)
+        out_x = np.nonzero(np.abs(dev[:, 0]) > met.band_m)[0]  # the paper reads e_x (fig_Exp3(b))
+        conv_x = float(t[post][out_x[-1]] - t0) if out_x.size else 0.0
         resp.append({"event": ev["detail"].split(":")[0], "t_s": t0,
                      "peak_cm": {"x": float(np.abs(dev[:, 0]).max() * 100), "y": float(np.abs(dev[:, 1]).max() * 100),
                                  "z": float(np.abs(dev[:, 2]).max() * 100), "norm": float(norm[i_pk] * 100)},
-                     "convergence_s": conv, "settled": settled})
+                     "convergence_s": conv, "convergence_x_s": conv_x, "settled": settled})
     a, b = met.window_s
     sel = (t >= a) & (t <= b)
     att = np.degrees(e_rpy[sel]) if sel.any() else np.zeros((0, 3))
@@ -310,6 +312,8 @@ def line_response(met: LineResponse, mission, rows: dict) -> dict:
         summary = {"mean_peak_cm": float(np.mean([r["peak_cm"]["norm"] for r in resp])),
                    "max_peak_cm": float(np.max([r["peak_cm"]["norm"] for r in resp])),
                    "mean_convergence_s": float(np.mean([r["convergence_s"] for r in resp])),
+                   "mean_peak_x_cm": float(np.mean([r["peak_cm"]["x"] for r in resp])),
+                   "mean_convergence_x_s": float(np.mean([r["convergence_x_s"] for r in resp])),
                    "events": len(resp)}
     return {"responses": resp, "summary": summary,
             "attitude_error_deg": {"roll": _quantiles(att[:, 0]), "pitch": _quantiles(att[:, 1]), "yaw": _quantiles(att[:, 2]),
