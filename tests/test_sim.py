@@ -370,3 +370,26 @@ def test_loop_outputs_keep_the_other_command_fields():
     assert isinstance(c, Command) and c.eta_target_rad == 0.2 and c.gripper_opening_m == 0.02 and c.jam is False
     assert c.chamber_pressure_cmd_kpa.tolist() == [-5.0, 0.0, 0.0]
     assert np.all(c.rotor_speed_cmd_rad_s > 300.0)  # the flight loop's output
+
+
+def test_pressure_sensor_reading_noise_range_and_resolution():
+    """ZSE30A model: noise sigma as specified, clipped to the sensor range, 0.1 kPa steps."""
+    from aersom_twin.params import SOFT_ARM
+    from aersom_twin.sim import _kernels as K
+
+    rng = np.random.default_rng(0)
+    noise = rng.standard_normal((4000, 3))
+    lo, hi = SOFT_ARM.pressure_sensor_range_kpa
+    pr_f = np.array([0.0, 0.02, SOFT_ARM.pressure_sensor_noise_kpa, lo, hi, 1.0])
+    pr_i = np.zeros(1, np.int64)
+    reads = np.zeros((4000, 3))
+    p = np.array([-30.0, 0.0, -200.0])  # mid-range, at the top of the range, below the bottom
+    for r in reads:
+        K.pressure_sample(p, r, pr_i, pr_f, noise)
+    assert pr_i[0] == 4000
+    assert np.allclose(reads * 10, np.round(reads * 10), atol=1e-9)  # 0.1 kPa display steps
+    assert abs(reads[:, 0].mean() + 30.0) < 0.02 and abs(reads[:, 0].std() - SOFT_ARM.pressure_sensor_noise_kpa) < 0.02
+    assert reads[:, 1].max() <= hi and reads[:, 2].min() >= lo and np.all(reads[:, 2] == lo)
+    pr_f[5] = 0.0  # noise off: the exact pressure
+    K.pressure_sample(p, reads[0], pr_i, pr_f, noise)
+    assert reads[0].tolist() == p.tolist() and pr_i[0] == 4000

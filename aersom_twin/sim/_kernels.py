@@ -259,6 +259,27 @@ def mocap_sample(t, qpos, q_free, site_xpos, xpos, xmat, site_tip, base, mc_i, m
     ring_tip[i, 0], ring_tip[i, 1], ring_tip[i, 2] = tip0, tip1, tip2
 
 
+# pressure sensors of a Twin (float ``pr_f``: next sample time, period, noise sigma, sensor range
+# low / high, noise on; int64 ``pr_i``: noise rows used)
+PF_NEXT, PF_PERIOD, PF_SIGMA, PF_LO, PF_HI, PF_NOISE_ON, PF_SIZE = range(7)
+
+
+@njit(**_JIT)
+def pressure_sample(p, meas, pr_i, pr_f, noise):
+    """ZSE30A readings (3,) of the chamber pressures ``p`` into ``meas``: noise from the next
+    pre-drawn standard-normal row, clipped to the sensor range, 0.1 kPa display resolution
+    (``np.round(x, 1)`` = rint(10 x) / 10); exact pressures without noise."""
+    if pr_f[PF_NOISE_ON] == 0.0:
+        for i in range(p.shape[0]):
+            meas[i] = p[i]
+        return
+    k = pr_i[0]
+    pr_i[0] += 1
+    for i in range(p.shape[0]):
+        x = min(max(p[i] + pr_f[PF_SIGMA] * noise[k, i], pr_f[PF_LO]), pr_f[PF_HI])
+        meas[i] = np.rint(x * 10.0) / 10.0
+
+
 # ExternalForce table of a Twin: one row per disturbance
 D_START, D_DURATION, D_RAMP, D_BODY, D_FX, D_FY, D_FZ, D_PX, D_PY, D_PZ, D_ON_VEHICLE, D_SIZE = range(12)
 
@@ -330,7 +351,7 @@ def apply_disturbances(t, table, dstate, tip_F, tip_site, tip_body, vehicle, xfr
 
 @njit(**_JIT)
 def twin_steps(
-    n, t, skip_pneumatics_first, t_next_flight, t_next_arm, t_next_pressure,
+    n, t, skip_pneumatics_first, t_next_flight, t_next_arm,
     p_cmd, jam, layer_mode, kf, qc, eta_target, dist_table,
     # the rest is fixed for a Twin (its arrays are updated in place)
     dt, m_ptr, d_ptr,
@@ -340,17 +361,24 @@ def twin_steps(
     sv, sp, qpos, qvel, qadr_rot, dadr_rot, ctrl, act_servo, act_friction, friction_Nm, friction_reg,
     dstate, tip_F, tip_site, tip_body, vehicle, xfrc, xpos, xmat, xipos, site_xpos, ext,
     q_free, base, mc_i, mc_f, ring_t, ring_p, ring_R, ring_tip, noise, tip_noise,
+    pr_i, pr_f, pr_noise,
 ):
     """Up to ``n`` physics steps (plant, external forces, ``mj_step``, motion-capture samples)
-    from time ``t``; stops early before a step at which a controller or the pressure sampler is
-    due, when the mocap ring or its noise rows need Python, or (code JAM_SWITCH) when the layer pressure crosses a jam
+    from time ``t``; stops early before a step at which a controller is due, when the mocap ring
+    or a sensor's noise rows need Python, or (code JAM_SWITCH) when the layer pressure crosses a jam
     threshold, after that step's pneumatics (Python switches the layer, then calls again with
     ``skip_pneumatics_first``). Returns (steps completed, time, code)."""
     k = 0
     while k < n:
-        if k > 0 and (t + 1e-9 >= t_next_flight or t + 1e-9 >= t_next_arm or t + 1e-9 >= t_next_pressure):
+        if k > 0 and (t + 1e-9 >= t_next_flight or t + 1e-9 >= t_next_arm):
             break
         if not (k == 0 and skip_pneumatics_first):
+            # pressure sensors at the PWM rate (the valve driver's feedback and the arm's reading)
+            if t + 1e-9 >= pr_f[PF_NEXT]:
+                if pr_f[PF_NOISE_ON] != 0.0 and pr_i[0] >= pr_noise.shape[0]:
+                    break  # Python draws the next noise rows (k > 0 here: it refills before each call)
+                pressure_sample(p, p_meas, pr_i, pr_f, pr_noise)
+                pr_f[PF_NEXT] += pr_f[PF_PERIOD]
             pneumatics_step(pst, pprm, p, on_until, von, duty, hs, hr, hw, hyst_in, eff, p_cmd, p_meas, jam, dt)
             if layer_mode == LAYER_UNJAMMED and pst[ST_P_LAYER] <= jam_on_kpa:
                 return k, t, JAM_SWITCH

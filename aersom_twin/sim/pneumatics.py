@@ -1,5 +1,6 @@
 """Pneumatics plant of the twin: vacuum pumps, ON/OFF solenoid valves driven by PWM, chamber and
-stiffening-layer pressure dynamics with physical limits, ZSE30A pressure sensors with noise, and
+stiffening-layer pressure dynamics with physical limits, ZSE30A pressure sensors with noise
+(``_kernels.pressure_sample``, read by the twin at the PWM rate), and
 the bellows' asymmetric pressure-to-pull hysteresis (a Prandtl-Ishlinskii element with its own
 parameters, ``params.PNEUMATICS``; the arm controller identifies its own model, never these).
 
@@ -140,11 +141,4 @@ class PneumaticsPlant:
         self.st[_k.ST_P_LAYER] = float(np.clip(p_kpa, self.params.pump_vacuum_kpa, 0.0))
 
 
-def sense_pressure(p_kpa: np.ndarray, rng: np.random.Generator, arm: SoftArmParams = SOFT_ARM) -> np.ndarray:
-    """ZSE30A reading: noise, clipped to the sensor range, 0.1 kPa display resolution."""
-    lo, hi = arm.pressure_sensor_range_kpa
-    noisy = np.asarray(p_kpa, float) + rng.normal(0.0, arm.pressure_sensor_noise_kpa, np.shape(p_kpa))
-    return np.round(np.clip(noisy, lo, hi), 1)
-
-
-__all__ = ["BellowsHysteresis", "PlayOperators", "PneumaticsPlant", "sense_pressure"]
+__all__ = ["BellowsHysteresis", "PlayOperators", "PneumaticsPlant"]

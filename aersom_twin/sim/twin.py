@@ -36,7 +36,7 @@ from aersom_twin.params import (
 from aersom_twin.sim import _kernels as _k
 from aersom_twin.sim.jamming import StiffeningLayer, _as_slice
 from aersom_twin.sim.model import ModelConfig, build_model
-from aersom_twin.sim.pneumatics import PneumaticsPlant, sense_pressure
+from aersom_twin.sim.pneumatics import PneumaticsPlant
 from aersom_twin.sim.servo import ServoModel
 from aersom_twin.vehicle import Allocation
 
@@ -60,7 +60,7 @@ def _quat_mat(q: np.ndarray) -> np.ndarray:
 
 
 MOCAP_RING = 8  # samples the compiled loop may take before Python reads them (it stops then)
-MOCAP_NOISE_ROWS = 256  # noise rows drawn at a time (~2 s of samples at 120 Hz)
+MOCAP_NOISE_ROWS = 256  # sensor noise rows drawn at a time (~2 s of mocap samples at 120 Hz)
 
 
 class SimulationError(RuntimeError):
@@ -177,6 +177,9 @@ class Twin:
         self._mc_f = np.zeros(_k.MF_SIZE)
         self._mc_ring = (np.zeros(MOCAP_RING), np.zeros((MOCAP_RING, 3)), np.zeros((MOCAP_RING, 3, 3)), np.zeros((MOCAP_RING, 3)))
         self._mc_noise = np.zeros((MOCAP_NOISE_ROWS, 6))
+        self._pr_i = np.zeros(1, np.int64)
+        self._pr_f = np.zeros(_k.PF_SIZE)
+        self._pr_noise = np.zeros((MOCAP_NOISE_ROWS, 3))
         self._mc_tip_noise = np.zeros((MOCAP_NOISE_ROWS, 3))
         self._w_lo, self._w_hi = vp.rotor_speed_min_rad_s, vp.rotor_speed_max_rad_s
         self._wcmd_src = None
@@ -261,7 +264,10 @@ class Twin:
         self._mc_i[:] = 0
         self._mc_f[:] = (0.0, 1.0 / mc.rate_hz, mc.position_noise_m, mc.attitude_noise_rad, cfg.tip_noise_m, float(cfg.sensor_noise))
         self._draw_mocap_noise()
-        self._next_pressure = 0.0
+        arm = cfg.model.soft_arm
+        self._pr_i[:] = 0
+        self._pr_f[:] = (0.0, 1.0 / arm.valve_pwm_hz, arm.pressure_sensor_noise_kpa, *arm.pressure_sensor_range_kpa, float(cfg.sensor_noise))
+        self._pr_noise[:] = self._rng_pressure.standard_normal(self._pr_noise.shape)
         self._mocap_queue: deque = deque()
         self._mocap_avail: list = []
         self._sensors_cache = None
@@ -465,8 +471,14 @@ class Twin:
             self._mocap_avail.append(self._mocap_queue[0])
 
     def _sample_pressure(self) -> None:
-        p = self.pneu.p_chamber_kpa
-        self._pressure_meas[:] = sense_pressure(p, self._rng_pressure, self.config.model.soft_arm) if self.config.sensor_noise else p
+        """A pressure reading now (reset); the compiled loop takes the periodic ones."""
+        self._refill_pressure_noise()
+        _k.pressure_sample(self.pneu.p_chamber_kpa, self._pressure_meas, self._pr_i, self._pr_f, self._pr_noise)
+
+    def _refill_pressure_noise(self) -> None:
+        if self._pr_i[0] >= self._pr_noise.shape[0]:  # the same normals, in the same order, as per reading
+            self._pr_noise[:] = self._rng_pressure.standard_normal(self._pr_noise.shape)
+            self._pr_i[0] = 0
 
     def _physics_steps(self, n_max: int) -> int:
         """Advance up to ``n_max`` physics steps (1 kHz); returns how many were taken. Controllers,
@@ -477,10 +489,7 @@ class Twin:
         if (self.flight is not None and t + 1e-9 >= self._next_flight) or (self.arm is not None and t + 1e-9 >= self._next_arm):
             self._run_loops()
         cmd = self.command
-        # pressure sensor at the PWM rate (the valve driver's feedback and the arm's reading)
-        if t + 1e-9 >= self._next_pressure:
-            self._sample_pressure()
-            self._next_pressure += 1.0 / self.config.model.soft_arm.valve_pwm_hz
+        self._refill_pressure_noise()
         src = cmd.rotor_speed_cmd_rad_s
         if src is not self._wcmd_src:  # clipped motor command, kept until the command array changes
             self._wcmd_src = src
@@ -520,7 +529,6 @@ class Twin:
         return _k.twin_steps(
             n, t, skip_pneu,
             self._next_flight if self.flight is not None else math.inf, self._next_arm if self.arm is not None else math.inf,
-            self._next_pressure,
             self._as_f64(cmd.chamber_pressure_cmd_kpa), bool(cmd.jam), mode, kf, qc, float(cmd.eta_target_rad), self._dist_table,
             *self._kernel_args,
         )
@@ -544,6 +552,7 @@ class Twin:
             self._dist_state, self._tip_force_I, int(self._site_tip), int(self.model.site_bodyid[self._site_tip]),
             int(self._id_vehicle), d.xfrc_applied, d.xpos, d.xmat, d.xipos, d.site_xpos, self._ext_wrench_B,
             int(self._qadr_free), int(self._id_base), self._mc_i, self._mc_f, *self._mc_ring, self._mc_noise, self._mc_tip_noise,
+            self._pr_i, self._pr_f, self._pr_noise,
         )
 
     @staticmethod
