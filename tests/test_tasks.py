@@ -169,6 +169,10 @@ def test_line_response_peak_and_convergence_from_rows():
     settle = 5.0 + 2.0 - 2.0 / np.pi * math.asin(0.25)  # last time above 1 cm
     assert r["convergence_s"] == pytest.approx(settle - 5.0, abs=0.01)
     assert out["summary"]["events"] == 1 and out["attitude_error_deg"]["norm"]["mean"] == pytest.approx(0.0)
+    assert out["window_complete"]
+    # a run that ended (lost the line) inside the window is flagged: its distribution is not the hold's
+    cut = line_response(met, None, _rows(t[t < 12.0], x[t < 12.0], [5.0]))
+    assert not cut["window_complete"]
 
 
 def test_peg_in_hole_run_replays_to_identical_metrics(tmp_path):

@@ -85,3 +85,11 @@ def test_horizontal_grasp_rows_compare_soft_and_rigid_attitude_spread():
     assert held["line_grasp_horizontal"]["agrees"] and not held["line_grasp_horizontal_rigid"]["agrees"]
     swapped = paper.mission_rows({"line_grasp_horizontal": rigid, "line_grasp_horizontal_rigid": soft})
     assert not any(r["agrees"] for r in swapped if "spread" in r["quantity"])
+
+
+def test_line_summary_drops_the_attitude_distribution_of_a_window_the_run_did_not_finish():
+    m = {"summary": {"mean_peak_cm": 2.0, "events": 3}, "attitude_error_deg": {"norm": {"std": 9.0, "mean": 5.0}}}
+    done = paper.mission_summary("line_grasp", {"line_response_pushes": {**m, "window_complete": True}}, "completed", "")
+    cut = paper.mission_summary("line_grasp", {"line_response_pushes": {**m, "window_complete": False}}, "failed", "lost")
+    assert done["pushes"]["att_std_deg"] == 9.0
+    assert cut["pushes"]["att_std_deg"] is None and cut["pushes"]["mean_peak_cm"] == 2.0

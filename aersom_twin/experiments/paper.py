@@ -63,10 +63,12 @@ def mission_summary(variant: str, metrics: dict, status: str, reason: str) -> di
         for part in ("pushes", "servo_pulls", "vertical_pulls"):
             m = metrics.get(f"line_response_{part}", {})
             s = m.get("summary", {})
-            att = m.get("attitude_error_deg", {}).get("norm", {})
+            # attitude distributions only from runs that held the line through the whole window
+            att = m.get("attitude_error_deg", {}).get("norm", {}) if m.get("window_complete", True) else {}
             out[part] = {"mean_peak_cm": s.get("mean_peak_cm"), "mean_convergence_s": s.get("mean_convergence_s"),
                          "mean_peak_x_cm": s.get("mean_peak_x_cm"), "mean_convergence_x_s": s.get("mean_convergence_x_s"),
-                         "events": s.get("events", 0), "att_std_deg": att.get("std"),
+                         "events": s.get("events", 0), "window_complete": m.get("window_complete"),
+                         "att_std_deg": att.get("std"),
                          "att_q95_deg": att.get("quantiles", {}).get("q95"), "att_mean_deg": att.get("mean")}
     elif variant.startswith("blade"):
         m = metrics.get("blade_contact", {})
@@ -210,7 +212,7 @@ def mission_rows(missions: dict) -> list[dict]:
                 ns = sum(1 for x in missions[soft] if x.get(part, {}).get("att_std_deg") is not None)
                 nr = sum(1 for x in missions["line_grasp_rigid"] if x.get(part, {}).get("att_std_deg") is not None)
                 rows.append(_row(E2 if part != "pushes" else E, f"vehicle attitude error spread (std of |e_R|), {label}: "
-                                 f"soft ({state}) < rigid (mean over the runs that reached it)", "deg", "soft smaller",
+                                 f"soft ({state}) < rigid (mean over the runs that held the line through the window)", "deg", "soft smaller",
                                  f"soft {_r(s, 3)} (n={ns}) / rigid {_r(r, 3)} (n={nr})", s is not None and r is not None and s < r))
             for soft in ("line_grasp",):
                 s, rr = agg(soft, part, "att_q95_deg"), agg("line_grasp_rigid", part, "att_q95_deg")
@@ -231,7 +233,7 @@ def mission_rows(missions: dict) -> list[dict]:
             ns = sum(1 for x in hs if x.get(part, {}).get("att_std_deg") is not None)
             nr = sum(1 for x in hr if x.get(part, {}).get("att_std_deg") is not None)
             rows.append(_row(E, f"vehicle attitude error spread (std of |e_R|), {label}: soft (gravity-bent, unjammed) < rigid "
-                             "(mean over the runs that reached it)", "deg", "soft smaller",
+                             "(mean over the runs that held the line through the window)", "deg", "soft smaller",
                              f"soft {_r(s, 3)} (n={ns}) / rigid {_r(r, 3)} (n={nr})", s is not None and r is not None and s < r))
         for v in ("line_grasp_horizontal", "line_grasp_horizontal_rigid"):
             done = sum(1 for r in missions[v] if r.get("status") == "completed")

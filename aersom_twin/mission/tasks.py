@@ -315,7 +315,10 @@ def line_response(met: LineResponse, mission, rows: dict) -> dict:
                    "mean_peak_x_cm": float(np.mean([r["peak_cm"]["x"] for r in resp])),
                    "mean_convergence_x_s": float(np.mean([r["convergence_x_s"] for r in resp])),
                    "events": len(resp)}
-    return {"responses": resp, "summary": summary,
+    # the run held the line through the whole window (a run that ended inside it would put its
+    # divergence into the distribution)
+    complete = bool(t.size) and float(t[-1]) >= b - 0.01  # within two 5 ms ticks of the window's end
+    return {"responses": resp, "summary": summary, "window_complete": complete,
             "attitude_error_deg": {"roll": _quantiles(att[:, 0]), "pitch": _quantiles(att[:, 1]), "yaw": _quantiles(att[:, 2]),
                                    "norm": _quantiles(att_norm)},
             "position_error_cm": _quantiles(pos)}
