@@ -201,25 +201,27 @@ def fly(schedule: RobustFlightSchedule, controller_config: FlightControllerConfi
     t_wall = time.perf_counter()
     t_cpu = time.process_time()
     k_done = 0
+    cos_lost = math.cos(math.radians(LOST_TILT_DEG))
     for k in range(n + 1):
         if k:
             while targets and targets[0][0] <= twin.time_s + 1e-9:
                 twin.set_command(eta_target_rad=targets.pop(0)[1])
             try:
-                st = twin.step(dt_rec)
+                twin.step(dt_rec, observe=False)  # the few quantities below, not the whole TwinState
             except SimulationError as exc:
                 diverged = str(exc)
                 break
-        else:
-            st = twin.state()
-        t[k] = st.t_s
-        e_p[k] = st.vehicle.p_IB - ref.p_IB_d
-        e_rpy[k] = rpy_from_matrix(R_d_T @ st.vehicle.R_IB)
-        eta[k] = st.eta_rad
-        W_ext[k] = st.external_wrench_B
+        pose = twin.vehicle_pose()
+        t[k] = twin.time_s
+        e_p[k] = pose.p_IB - ref.p_IB_d
+        e_rpy[k] = rpy_from_matrix(R_d_T @ pose.R_IB)
+        eta[k] = twin.eta_rad
+        W_ext[k] = twin.external_wrench_B()
         k_done = k + 1
-        if np.linalg.norm(e_p[k]) > LOST_POSITION_M or st.vehicle.R_IB[2, 2] < math.cos(math.radians(LOST_TILT_DEG)):
-            diverged = f"lost control at t = {t[k]:.2f} s (|e_p| {np.linalg.norm(e_p[k]):.2f} m, tilt {math.degrees(math.acos(max(-1.0, min(1.0, st.vehicle.R_IB[2, 2])))):.0f} deg)"
+        ex, ey, ez = e_p[k].tolist()
+        r22 = float(pose.R_IB[2, 2])
+        if math.sqrt(ex * ex + ey * ey + ez * ez) > LOST_POSITION_M or r22 < cos_lost:
+            diverged = f"lost control at t = {t[k]:.2f} s (|e_p| {np.linalg.norm(e_p[k]):.2f} m, tilt {math.degrees(math.acos(max(-1.0, min(1.0, r22)))):.0f} deg)"
             break
     wall = time.perf_counter() - t_wall
     cpu = time.process_time() - t_cpu

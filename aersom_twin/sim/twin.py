@@ -59,6 +59,9 @@ def _quat_mat(q: np.ndarray) -> np.ndarray:
     )
 
 
+CONTACT_MARGIN_M = 0.05  # clearance kept between the robot's reach and the floor while contacts are skipped
+CONTACT_SKIP_MAX_STEPS = 20  # a skipped stretch is re-checked at least every 20 ms
+CONTACT_MAX_FALL_ACC_M_S2 = 50.0  # bound on the vehicle's downward acceleration over that stretch (5 g)
 MOCAP_RING = 8  # samples the compiled loop may take before Python reads them (it stops then)
 MOCAP_NOISE_ROWS = 256  # sensor noise rows drawn at a time (~2 s of mocap samples at 120 Hz)
 
@@ -193,6 +196,9 @@ class Twin:
         self._qadr_grip_r = int(m.jnt_qposadr[m.joint("gripper_finger_right").id]) if self._jnt_grip is not None else None
         self._qadr_spindle = int(m.jnt_qposadr[self._jnt_spindle]) if self._jnt_spindle is not None else None
         self._jam_on_kpa, self._jam_off_kpa = config.pneumatics.jam_on_kpa, config.pneumatics.jam_off_kpa
+        # far above a bare floor nothing can touch: collision detection is skipped there (exact)
+        self._contact_free_z_m = self._contact_free_height_m()
+        self._contacts_off = False
         self._bind_kernel()
         self.reset(0)
 
@@ -206,6 +212,51 @@ class Twin:
         self._omega[:] = np.asarray(value, float)
 
     # ------------------------------------------------------------------ setup
+    def _contact_free_height_m(self) -> float:
+        """Height of the vehicle's origin above which no robot geom can reach the floor in any
+        configuration (triangle inequality along the kinematic tree: body offsets, slide travel,
+        hinge offsets, geom offsets and bounding spheres) plus ``CONTACT_MARGIN_M``; inf when
+        the world has anything collidable besides a floor plane (then collisions always run)."""
+        m = self.model
+        veh = self._id_vehicle
+        floor_z, reach = None, 0.0
+        for g in range(m.ngeom):
+            b = int(m.geom_bodyid[g])
+            robot = self._is_descendant(b, veh)
+            if not robot:
+                if m.geom_contype[g] == 0 and m.geom_conaffinity[g] == 0:
+                    continue
+                if m.geom_type[g] != mujoco.mjtGeom.mjGEOM_PLANE or b != 0 or floor_z is not None:
+                    return math.inf
+                floor_z = float(m.geom_pos[g][2])
+                continue
+            r = float(np.linalg.norm(m.geom_pos[g])) + float(m.geom_rbound[g])
+            while b != veh:
+                r += float(np.linalg.norm(m.body_pos[b]))
+                for j in range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b]):
+                    r += 2.0 * float(np.linalg.norm(m.jnt_pos[j]))
+                    if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE:
+                        r += float(np.max(np.abs(m.jnt_range[j]))) if m.jnt_limited[j] else math.inf
+                b = int(m.body_parentid[b])
+            reach = max(reach, r)
+        if floor_z is None:
+            return -math.inf  # nothing to collide with at all
+        return floor_z + reach + CONTACT_MARGIN_M
+
+    def _update_contact_skip(self, n_max: int) -> int:
+        """Switch MuJoCo's contact detection off while the robot is out of reach of the floor
+        over the next steps (then at most ``CONTACT_SKIP_MAX_STEPS``), on otherwise."""
+        q, dq = self._qadr_free, self._dadr_free
+        horizon = CONTACT_SKIP_MAX_STEPS * self.dt
+        z_low = float(self._qpos[q + 2]) - abs(float(self._qvel[dq + 2])) * horizon - 0.5 * CONTACT_MAX_FALL_ACC_M_S2 * horizon**2
+        off = z_low > self._contact_free_z_m
+        if off != self._contacts_off:
+            self._contacts_off = off
+            bit = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+            opt = self.model.opt
+            opt.disableflags = (opt.disableflags | bit) if off else (opt.disableflags & ~bit)
+        return min(n_max, CONTACT_SKIP_MAX_STEPS) if off else n_max
+
     def _is_descendant(self, b: int, root: int) -> bool:
         while b > 0:
             if b == root:
@@ -496,6 +547,8 @@ class Twin:
             np.minimum(np.maximum(src, self._w_lo), self._w_hi, out=self._wcmd)
         if cmd is not self._ctrl_cmd:
             self._apply_tool_controls(cmd)
+        if self._contact_free_z_m != math.inf:
+            n_max = self._update_contact_skip(n_max)
         done = 0
         skip_pneu = False
         while True:
@@ -570,15 +623,29 @@ class Twin:
         """MuJoCo warning counters since reset (name -> count), only the non-zero ones."""
         return {mujoco.mjtWarning(i).name: int(self.data.warning[i].number) for i in range(len(self.data.warning)) if self.data.warning[i].number}
 
-    def step(self, duration_s: float | None = None) -> TwinState:
-        """Advance by ``duration_s`` (default one physics step) and return the new state."""
+    def step(self, duration_s: float | None = None, *, observe: bool = True) -> TwinState | None:
+        """Advance by ``duration_s`` (default one physics step) and return the new state
+        (``observe=False``: return None, for a caller that reads only ``vehicle_pose()`` & co.)."""
         n = 1 if duration_s is None else int(round(duration_s / self.dt))
         if duration_s is not None and (not math.isfinite(duration_s) or duration_s < 0):
             raise ValueError(f"duration_s must be >= 0, got {duration_s}")
         while n > 0:
             n -= self._physics_steps(n)
         self._check()
-        return self.state()
+        return self.state() if observe else None
+
+    @property
+    def time_s(self) -> float:
+        return float(self.data.time)
+
+    @property
+    def eta_rad(self) -> float:
+        """True rotary-joint angle, rad."""
+        return float(self._qpos[self._qadr_rot])
+
+    def external_wrench_B(self) -> np.ndarray:
+        """(6,) the disturbance wrench on the vehicle now, about B's origin, in B (ground truth)."""
+        return self._ext_wrench_B.copy()
 
     # ------------------------------------------------------------------ outputs
     def tip_in_S0(self) -> np.ndarray:
@@ -595,7 +662,8 @@ class Twin:
             return self.data.ten_length[self._ten_chamber].copy()
         return np.full(3, self.config.model.soft_arm.length_m)
 
-    def _vehicle_pose(self) -> VehiclePose:
+    def vehicle_pose(self) -> VehiclePose:
+        """True pose and twist of B (``TwinState.vehicle`` without the rest of the state)."""
         q, v = self._qadr_free, self._dadr_free
         qpos, qvel = self._qpos, self._qvel
         R = _quat_mat(qpos[q + 3:q + 7])
@@ -626,7 +694,7 @@ class Twin:
         tip, ee = self._site_tip, self._site_ee
         return TwinState(
             t_s=float(d.time),
-            vehicle=self._vehicle_pose(),
+            vehicle=self.vehicle_pose(),
             rotor_speed_rad_s=self.omega.copy(),
             eta_rad=float(qpos[self._qadr_rot]),
             eta_rate_rad_s=float(self._qvel[self._dadr_rot]),
