@@ -411,7 +411,6 @@ def peg_in_hole(met: PegInHole, mission, rows: dict) -> dict:
     lateral = float(np.linalg.norm(rel[:2]))
     depth_below_edge = -float(rel @ axis)
     inserted = bool(depth_below_edge > 0.5 * hole.bore_depth_m and lateral < hole.hole_diameter_m / 2)
-    z_tip, tilt = tip(st[-1])[0], None
     u = tip(st[k])[1]
     tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(-u @ axis)))))
     adv = -(tips - p_face) @ axis  # depth of the tip below the nut face

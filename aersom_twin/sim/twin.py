@@ -772,9 +772,5 @@ class Twin:
 
         return body_meshes(self.model)
 
-    @property
-    def time_s(self) -> float:
-        return float(self.data.time)
-
 
 __all__ = ["SimulationError", "Twin", "TwinConfig"]
