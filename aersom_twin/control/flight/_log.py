@@ -52,6 +52,7 @@ class FlightLog:
         self.capacity = int(capacity)
         self._data = {n: np.zeros((capacity,) if _WIDTH.get(n, 6) == 0 else (capacity, _WIDTH.get(n, 6))) for n in _NAMES}
         self._data["saturated"] = np.zeros(capacity, dtype=bool)
+        self._columns = tuple(self._data.items())
         self.clear()
 
     def clear(self) -> None:
@@ -63,8 +64,8 @@ class FlightLog:
 
     def append(self, d: FlightDiagnostics) -> None:
         i = self._head
-        for n in _NAMES:
-            self._data[n][i] = getattr(d, n)
+        for n, a in self._columns:  # (name, column) pairs: no dict lookups at 200 Hz
+            a[i] = getattr(d, n)
         self._head = (i + 1) % self.capacity
         self._n = min(self._n + 1, self.capacity)
 
