@@ -283,9 +283,9 @@ def _fly_variant(job: tuple[str, RobustFlightSchedule, FlightControllerConfig, i
 
 
 def run(seed: int = 0, workers: int | None = None) -> dict:
-    """The test and its ablations (same seed, same pulls). The flights are independent: the
-    ablations fly in ``workers`` processes (default: one per CPU core but one) beside the test
-    flight; ``workers=0`` flies all four here, one after the other."""
+    """The test and its ablations (same seed, same pulls). The test flight flies first, alone;
+    the independent ablations then fly in ``workers`` processes (default: one per CPU core;
+    ``workers`` <= 1: here, one after the other)."""
     sched = robust_flight_schedule(np.random.default_rng(seed))
     variants = {
         "twin": FlightControllerConfig(),
@@ -294,18 +294,16 @@ def run(seed: int = 0, workers: int | None = None) -> dict:
         "quasi_static_coupling": FlightControllerConfig(coupling_dynamic_terms=False),
     }
     jobs = [(name, sched, cfg, seed) for name, cfg in variants.items()]
-    # default: every core but the one the test flight uses
-    n_workers = min(len(jobs) - 1, workers if workers is not None else (os.cpu_count() or 1) - 1)
+    n_workers = min(len(jobs) - 1, workers if workers is not None else (os.cpu_count() or 1))
     t_wall = time.perf_counter()
-    if n_workers >= 1:
-        # the ablations in worker processes while the test flight flies here alone on its core
-        # (its real-time factor is the one reported)
+    # the test flight first, alone (its real-time factor is the one reported), then the ablations
+    # side by side in worker processes
+    runs = dict([_fly_variant(jobs[0])])
+    if n_workers > 1:
         with ProcessPoolExecutor(n_workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            pending = pool.map(_fly_variant, jobs[1:])
-            runs = dict([_fly_variant(jobs[0])])
-            runs.update(pending)
+            runs.update(pool.map(_fly_variant, jobs[1:]))
     else:
-        runs = dict(map(_fly_variant, jobs))
+        runs.update(map(_fly_variant, jobs[1:]))
     wall_all = time.perf_counter() - t_wall
     tables = {
         name: table_exp1(r["t_s"], r["e_p_I_m"], r["e_rpy_rad"]) if r["diverged"] is None else None for name, r in runs.items()
@@ -326,7 +324,7 @@ def run(seed: int = 0, workers: int | None = None) -> dict:
         "realtime_factor": round(main["sim_s"] / main["wall_s"], 2),  # the test flight alone
         # all flights (test + ablations) of this command: simulated seconds per wall second
         "experiment_realtime_factor": round(sum(r["sim_s"] for r in runs.values()) / wall_all, 2),
-        "workers": max(n_workers, 0),
+        "workers": n_workers if n_workers > 1 else 1,
         # CPU time of this process: the machine is shared, wall time depends on the others' load
         "realtime_factor_cpu": round(main["sim_s"] / max(main["cpu_s"], 1e-9), 2),
         "pulls": [
