@@ -349,7 +349,7 @@ def apply_disturbances(t, table, dstate, tip_F, tip_site, tip_body, vehicle, xfr
             _cross_add(ext, 3, r0, r1, r2, f0, f1, f2)
 
 
-@njit(**_JIT)
+@njit(nogil=True, **_JIT)  # no Python objects inside: other threads (the dashboard's server) run meanwhile
 def twin_steps(
     n, t, skip_pneumatics_first, t_next_flight, t_next_arm,
     p_cmd, jam, layer_mode, kf, qc, eta_target, dist_table,

@@ -201,6 +201,7 @@ class Twin:
         self._contacts_off = False
         self._bind_kernel()
         self.reset(0)
+        self._run_kernel(0, False, self.data.time)  # load (or compile) the loop now, not in the first step
 
     @property
     def omega(self) -> np.ndarray:
