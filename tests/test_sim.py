@@ -422,3 +422,22 @@ def test_contact_skip_far_above_the_floor_is_exact_and_switches_back():
     assert 0.0 < st.vehicle.p_IB[2] < 0.6 and abs(st.vehicle.v_IB[2]) < 0.5  # on its landing gear, at rest
     # anything collidable besides the floor: collisions always run
     assert Twin(TwinConfig(model=ModelConfig(scene=(SceneBox(name="crate", half_size_m=(0.2, 0.2, 0.2), p_I_m=(3.0, 0.0, 0.2)),))))._contact_free_z_m == math.inf
+
+
+def test_bad_reset_and_rotor_inputs_are_refused_and_lose_nothing():
+    tw = Twin(TwinConfig(p_IB0_m=(0.0, 0.0, 1.5)))
+    tw.reset(0, rotor_speed_rad_s=tw.hover_rotor_speeds())
+    tw.step(0.2)
+    t0, q0 = tw.time_s, tw.data.qpos.copy()
+    for kwargs, words in ((dict(rotor_speed_rad_s=np.full(6, np.nan)), "rotor_speed_rad_s must be 6 finite"),
+                          (dict(rotor_speed_rad_s=np.ones(5)), "rotor_speed_rad_s must be 6 finite"),
+                          (dict(p_IB_m=(0.0, np.inf, 1.0)), "p_IB_m must be 3 finite"),
+                          (dict(eta_rad=float("nan")), "eta_rad must be finite")):
+        with pytest.raises(ValueError, match=words):
+            tw.reset(1, **kwargs)
+        assert tw.time_s == t0 and np.array_equal(tw.data.qpos, q0)  # the running twin is untouched
+    with pytest.raises(ValueError, match="rotor speeds must be 6 finite"):
+        tw.omega = np.zeros(4)
+    assert np.all(tw.omega > 0)
+    tw.step(0.1)  # and it runs on
+    assert tw.time_s > t0

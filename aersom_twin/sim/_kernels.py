@@ -212,24 +212,41 @@ def _mat3_mul(A, B, out):
 
 
 @njit(**_JIT)
+def quat_to_matrix(w, x, y, z, out):
+    """Rotation matrix (3, 3) into ``out`` of the quaternion (w, x, y, z), normalised here; NaN
+    for a zero or non-finite one."""
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    if not (n >= 1e-12 and math.isfinite(n)):
+        n = math.nan
+    w, x, y, z = w / n, x / n, y / n, z / n
+    out[0, 0], out[0, 1], out[0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)
+    out[1, 0], out[1, 1], out[1, 2] = 2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)
+    out[2, 0], out[2, 1], out[2, 2] = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
+
+
+@njit(**_JIT)
+def _rot_into(axis, angle, out):
+    """Elementary rotation about x (0), y (1) or z (2) into ``out`` (3, 3)."""
+    c, s = math.cos(angle), math.sin(angle)
+    out[:, :] = 0.0
+    i, j = (axis + 1) % 3, (axis + 2) % 3
+    out[axis, axis] = 1.0
+    out[i, i], out[i, j], out[j, i], out[j, j] = c, -s, s, c
+
+
+@njit(**_JIT)
 def mocap_sample(t, qpos, q_free, site_xpos, xpos, xmat, site_tip, base, mc_i, mc_f, ring_t, ring_p, ring_R, ring_tip,
-                 noise, tip_noise):
+                 noise, tip_noise, tmp):
     """One OptiTrack sample into the ring (index = samples taken mod capacity): the vehicle's
-    position and attitude (free joint) and the arm tip in S0, with noise from the pre-drawn
-    standard normals (rows of ``noise``: 3 position, 3 attitude; ``tip_noise``: 3) when on; the
-    attitude noise as R Rz(a_z) Ry(a_y) Rx(a_x)."""
+    position and attitude (free joint; a broken attitude reads as NaN, which the flight
+    controller rejects by name) and the arm tip in S0, with noise from the pre-drawn standard
+    normals (rows of ``noise``: 3 position, 3 attitude; ``tip_noise``: 3) when on; the attitude
+    noise as R Rz(a_z) Ry(a_y) Rx(a_x). ``tmp`` (3, 3, 3) scratch: nothing is allocated."""
     i = mc_i[MI_COUNT] % ring_t.shape[0]
     mc_i[MI_COUNT] += 1
     ring_t[i] = t
-    w, x, y, z = qpos[q_free + 3], qpos[q_free + 4], qpos[q_free + 5], qpos[q_free + 6]
-    n = math.sqrt(w * w + x * x + y * y + z * z)
-    if not (n >= 1e-12 and math.isfinite(n)):
-        n = math.nan  # a broken attitude reads as NaN: the flight controller stops with a clear message
-    w, x, y, z = w / n, x / n, y / n, z / n
-    R = np.empty((3, 3))
-    R[0, 0], R[0, 1], R[0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)
-    R[1, 0], R[1, 1], R[1, 2] = 2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)
-    R[2, 0], R[2, 1], R[2, 2] = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
+    R = ring_R[i]
+    quat_to_matrix(qpos[q_free + 3], qpos[q_free + 4], qpos[q_free + 5], qpos[q_free + 6], R)
     d0, d1, d2 = site_xpos[site_tip, 0] - xpos[base, 0], site_xpos[site_tip, 1] - xpos[base, 1], site_xpos[site_tip, 2] - xpos[base, 2]
     R0 = xmat[base]
     tip0 = R0[0] * d0 + R0[3] * d1 + R0[6] * d2  # R_I,S0^T (p_tip - p_S0)
@@ -241,21 +258,13 @@ def mocap_sample(t, qpos, q_free, site_xpos, xpos, xmat, site_tip, base, mc_i, m
         mc_i[MI_NOISE] += 1
         sp, sa, st = mc_f[MF_SIG_P], mc_f[MF_SIG_A], mc_f[MF_SIG_TIP]
         p0, p1, p2 = p0 + sp * noise[k, 0], p1 + sp * noise[k, 1], p2 + sp * noise[k, 2]
-        ax, ay, az = sa * noise[k, 3], sa * noise[k, 4], sa * noise[k, 5]
-        c, s_ = math.cos(az), math.sin(az)
-        Rz = np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
-        c, s_ = math.cos(ay), math.sin(ay)
-        Ry = np.array([[c, 0.0, s_], [0.0, 1.0, 0.0], [-s_, 0.0, c]])
-        c, s_ = math.cos(ax), math.sin(ax)
-        Rx = np.array([[1.0, 0.0, 0.0], [0.0, c, -s_], [0.0, s_, c]])
-        T1 = np.empty((3, 3))
-        _mat3_mul(R, Rz, T1)
-        _mat3_mul(T1, Ry, R)
-        _mat3_mul(R, Rx, T1)
-        R[:, :] = T1
+        E, T = tmp[0], tmp[1]
+        for axis, col in ((2, 5), (1, 4), (0, 3)):  # R <- R Rz, then Ry, then Rx
+            _rot_into(axis, sa * noise[k, col], E)
+            _mat3_mul(R, E, T)
+            R[:, :] = T
         tip0, tip1, tip2 = tip0 + st * tip_noise[k, 0], tip1 + st * tip_noise[k, 1], tip2 + st * tip_noise[k, 2]
     ring_p[i, 0], ring_p[i, 1], ring_p[i, 2] = p0, p1, p2
-    ring_R[i, :, :] = R
     ring_tip[i, 0], ring_tip[i, 1], ring_tip[i, 2] = tip0, tip1, tip2
 
 
@@ -360,7 +369,7 @@ def twin_steps(
     omega, w_cmd, motor_a, ctrl_rotor, c_F,
     sv, sp, qpos, qvel, qadr_rot, dadr_rot, ctrl, act_servo, act_friction, friction_Nm, friction_reg,
     dstate, tip_F, tip_site, tip_body, vehicle, xfrc, xpos, xmat, xipos, site_xpos, ext,
-    q_free, base, mc_i, mc_f, ring_t, ring_p, ring_R, ring_tip, noise, tip_noise,
+    q_free, base, mc_i, mc_f, ring_t, ring_p, ring_R, ring_tip, noise, tip_noise, mc_tmp,
     pr_i, pr_f, pr_noise,
 ):
     """Up to ``n`` physics steps (plant, external forces, ``mj_step``, motion-capture samples)
@@ -405,7 +414,7 @@ def twin_steps(
         if t + 1e-9 >= mc_f[MF_NEXT]:  # the step after which a mocap sample is due
             mc_f[MF_NEXT] += mc_f[MF_PERIOD]
             mocap_sample(t, qpos, q_free, site_xpos, xpos, xmat, tip_site, base, mc_i, mc_f, ring_t, ring_p, ring_R,
-                         ring_tip, noise, tip_noise)
+                         ring_tip, noise, tip_noise, mc_tmp)
             # hand back before the ring could overwrite unread samples or the noise runs out
             if mc_i[MI_COUNT] - mc_i[MI_PULLED] >= ring_t.shape[0] or mc_i[MI_NOISE] >= noise.shape[0]:
                 break

@@ -44,19 +44,15 @@ ENCODER_TICKS_PER_REV = 4096  # Dynamixel XH540 absolute encoder
 
 
 def _quat_mat(q: np.ndarray) -> np.ndarray:
-    """``geometry.matrix_from_quat`` for the free joint's (4,) quaternion on plain floats (same
-    arithmetic, a third of the cost)."""
-    n = math.sqrt(q.dot(q))
+    """``geometry.matrix_from_quat`` of the free joint's (4,) quaternion by the compiled formula
+    the motion capture uses (a third of the cost); a broken one raises with the message."""
+    w, x, y, z = q.tolist()
+    n = math.sqrt(w * w + x * x + y * y + z * z)
     if not (n >= 1e-12 and math.isfinite(n)):
         return matrix_from_quat(q)  # raises with the message
-    w, x, y, z = (q / n).tolist()
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
+    R = np.empty((3, 3))
+    _k.quat_to_matrix(w, x, y, z, R)
+    return R
 
 
 CONTACT_MARGIN_M = 0.05  # clearance kept between the robot's reach and the floor while contacts are skipped
@@ -169,7 +165,7 @@ class Twin:
         self._ctrl_chamber = d.ctrl[self._act_chamber] if self.soft else None
         # the compiled plant loop (sim/_kernels.py) steps MuJoCo through these pointers
         self._m_ptr, self._d_ptr = int(m._address), int(d._address)
-        # stand-ins of the layer's arrays for an arm without one (same array layouts: no recompile)
+        # arrays the compiled loop holds: updated in place from here on
         self._omega = np.zeros(6)
         self._pressure_meas = np.zeros(3)
         self._tip_force_I = np.zeros(3)
@@ -180,6 +176,7 @@ class Twin:
         self._mc_f = np.zeros(_k.MF_SIZE)
         self._mc_ring = (np.zeros(MOCAP_RING), np.zeros((MOCAP_RING, 3)), np.zeros((MOCAP_RING, 3, 3)), np.zeros((MOCAP_RING, 3)))
         self._mc_noise = np.zeros((MOCAP_NOISE_ROWS, 6))
+        self._mc_tmp = np.zeros((3, 3, 3))
         self._pr_i = np.zeros(1, np.int64)
         self._pr_f = np.zeros(_k.PF_SIZE)
         self._pr_noise = np.zeros((MOCAP_NOISE_ROWS, 3))
@@ -210,7 +207,10 @@ class Twin:
 
     @omega.setter
     def omega(self, value: np.ndarray) -> None:
-        self._omega[:] = np.asarray(value, float)
+        w = np.asarray(value, float)
+        if w.shape != (6,) or not np.all(np.isfinite(w)):
+            raise ValueError(f"rotor speeds must be 6 finite numbers (rad/s), got {value!r}")
+        self._omega[:] = w
 
     # ------------------------------------------------------------------ setup
     def _contact_free_height_m(self) -> float:
@@ -279,14 +279,17 @@ class Twin:
         """Start over from the configured (or given) pose; all randomness from ``seed``."""
         cfg = self.config
         m, d = self.model, self.data
-        mujoco.mj_resetData(m, d)
+        # every input checked before anything is reset: a bad call leaves the running twin as it was
         p = np.asarray(cfg.p_IB0_m if p_IB_m is None else p_IB_m, float)
         if p.shape != (3,) or not np.all(np.isfinite(p)):
             raise ValueError(f"p_IB_m must be 3 finite numbers (m, in I), got {p!r}")
-        if rotor_speed_rad_s is not None and np.shape(rotor_speed_rad_s) != (6,):
-            raise ValueError("rotor_speed_rad_s must have 6 entries")
+        if rotor_speed_rad_s is not None and (np.shape(rotor_speed_rad_s) != (6,) or not np.all(np.isfinite(rotor_speed_rad_s))):
+            raise ValueError(f"rotor_speed_rad_s must be 6 finite numbers (rad/s), got {rotor_speed_rad_s!r}")
         yaw = cfg.yaw0_rad if yaw_rad is None else float(yaw_rad)
         eta = cfg.eta0_rad if eta_rad is None else float(eta_rad)
+        if not (math.isfinite(yaw) and math.isfinite(eta)):
+            raise ValueError(f"yaw_rad and eta_rad must be finite, got {yaw!r}, {eta!r}")
+        mujoco.mj_resetData(m, d)
         q = self._qadr_free
         d.qpos[q:q + 3] = p
         d.qpos[q + 3:q + 7] = [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
@@ -296,9 +299,7 @@ class Twin:
         self.command = Command(jam=jammed)
         self.flight_reference = FlightReference(p_IB_d=p.copy(), R_IB_d=rot_z(yaw))
         self.arm_target_S0_m = np.array([0.0, 0.0, cfg.model.soft_arm.length_m])
-        self.omega[:] = 0.0 if rotor_speed_rad_s is None else np.asarray(rotor_speed_rad_s, float)
-        self._rotor_cmd_from_loop: np.ndarray | None = None
-        self._chamber_cmd_from_loop: np.ndarray | None = None
+        self.omega = np.zeros(6) if rotor_speed_rad_s is None else rotor_speed_rad_s
         self.servo.reset(eta)
         self.pneu.reset()
         if self.layer is not None:
@@ -319,13 +320,12 @@ class Twin:
         arm = cfg.model.soft_arm
         self._pr_i[:] = 0
         self._pr_f[:] = (0.0, 1.0 / arm.valve_pwm_hz, arm.pressure_sensor_noise_kpa, *arm.pressure_sensor_range_kpa, float(cfg.sensor_noise))
-        self._pr_noise[:] = self._rng_pressure.standard_normal(self._pr_noise.shape)
+        self._draw_pressure_noise()
         self._mocap_queue: deque = deque()
         self._mocap_avail: list = []
         self._sensors_cache = None
         self._encoder_res = 2 * math.pi / ENCODER_TICKS_PER_REV / cfg.model.manipulator.gear_ratio
         self._pressure_meas[:] = 0.0
-        self._tip_meas = np.array([0.0, 0.0, cfg.model.soft_arm.length_m])
         self._warn0 = 0
         self._nstep = 0
         self._next_check = 10
@@ -495,7 +495,7 @@ class Twin:
         d = self.data
         self._mc_f[_k.MF_NEXT] = d.time + self._mc_f[_k.MF_PERIOD]
         _k.mocap_sample(d.time, self._qpos, int(self._qadr_free), self._site_xpos, d.xpos, d.xmat, int(self._site_tip),
-                        int(self._id_base), self._mc_i, self._mc_f, *self._mc_ring, self._mc_noise, self._mc_tip_noise)
+                        int(self._id_base), self._mc_i, self._mc_f, *self._mc_ring, self._mc_noise, self._mc_tip_noise, self._mc_tmp)
         self._pull_mocap()
 
     def _pull_mocap(self) -> None:
@@ -528,9 +528,14 @@ class Twin:
         _k.pressure_sample(self.pneu.p_chamber_kpa, self._pressure_meas, self._pr_i, self._pr_f, self._pr_noise)
 
     def _refill_pressure_noise(self) -> None:
-        if self._pr_i[0] >= self._pr_noise.shape[0]:  # the same normals, in the same order, as per reading
-            self._pr_noise[:] = self._rng_pressure.standard_normal(self._pr_noise.shape)
-            self._pr_i[0] = 0
+        if self._pr_i[0] >= self._pr_noise.shape[0]:
+            self._draw_pressure_noise()
+
+    def _draw_pressure_noise(self) -> None:
+        """The next rows of standard normals of the pressure sensors (the same numbers, in the
+        same order, as drawing per reading)."""
+        self._pr_noise[:] = self._rng_pressure.standard_normal(self._pr_noise.shape)
+        self._pr_i[0] = 0
 
     def _physics_steps(self, n_max: int) -> int:
         """Advance up to ``n_max`` physics steps (1 kHz); returns how many were taken. Controllers,
@@ -606,6 +611,7 @@ class Twin:
             self._dist_state, self._tip_force_I, int(self._site_tip), int(self.model.site_bodyid[self._site_tip]),
             int(self._id_vehicle), d.xfrc_applied, d.xpos, d.xmat, d.xipos, d.site_xpos, self._ext_wrench_B,
             int(self._qadr_free), int(self._id_base), self._mc_i, self._mc_f, *self._mc_ring, self._mc_noise, self._mc_tip_noise,
+            self._mc_tmp,
             self._pr_i, self._pr_f, self._pr_noise,
         )
 
