@@ -26,3 +26,15 @@ def test_help_lists_subcommands_and_usage_error_is_2():
 def test_unknown_experiment_is_a_clear_error():
     r = run_cli("experiment", "nope")
     assert r.returncode == 1 and "unknown experiment 'nope'" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_bad_paper_settings_are_a_clear_error_before_any_run():
+    import os
+
+    for env, words in (({"AERSOM_PAPER_WORKERS": "abc"}, "AERSOM_PAPER_WORKERS must be an integer >= 1, got 'abc'"),
+                       ({"AERSOM_PAPER_SEEDS": "0"}, "AERSOM_PAPER_SEEDS must be an integer >= 1"),
+                       ({"AERSOM_PAPER_FROM": "/nonexistent/report.json"}, "cannot read the report /nonexistent/report.json")):
+        r = subprocess.run([sys.executable, "-m", "aersom_twin.cli", "experiment", "paper", "--json"], capture_output=True,
+                           text=True, timeout=120, env={**os.environ, **env})
+        assert r.returncode == 1 and words in r.stderr and "Traceback" not in r.stderr, r.stderr
+        assert r.stdout == ""

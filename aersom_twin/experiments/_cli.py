@@ -14,7 +14,10 @@ def _run(args: argparse.Namespace) -> int:
         module = experiments.load(args.name)
     except KeyError as exc:
         return fail(str(exc.args[0]))
-    report = module.run(seed=args.seed)
+    try:
+        report = module.run(seed=args.seed)
+    except ValueError as exc:  # bad input (an environment setting, a report file): one line, no traceback
+        return fail(f"experiment {args.name}: {exc}")
     ok = getattr(module, "passed", lambda r: True)(report)
     if args.json:
         print_json(report)

@@ -290,6 +290,19 @@ def mission_rows(missions: dict) -> list[dict]:
 # ----------------------------------------------------------------------------- experiment API
 
 
+def _env_int(name: str, default: int, minimum: int) -> int:
+    raw = os.environ.get(name)
+    if raw is None:
+        return default
+    try:
+        value = int(raw)
+    except ValueError:
+        value = minimum - 1
+    if value < minimum:
+        raise ValueError(f"environment variable {name} must be an integer >= {minimum}, got {raw!r}")
+    return value
+
+
 def _selected() -> tuple[list[str], bool]:
     from aersom_twin import experiments
 
@@ -308,7 +321,10 @@ def _previous(seeds: list[int]) -> tuple[dict, list[dict], set]:
 
     missions, rows, benches = {}, [], set()
     for f in filter(None, (x.strip() for x in os.environ.get("AERSOM_PAPER_FROM", "").split(","))):
-        rep = json.loads(Path(f).read_text())
+        try:
+            rep = json.loads(Path(f).read_text())
+        except (OSError, ValueError) as exc:
+            raise ValueError(f"AERSOM_PAPER_FROM: cannot read the report {f}: {exc}") from None
         if rep.get("seeds") != seeds:
             raise ValueError(f"{f}: seeds {rep.get('seeds')} differ from {seeds}")
         for v, runs in rep.get("missions", {}).items():
@@ -322,7 +338,7 @@ def _previous(seeds: list[int]) -> tuple[dict, list[dict], set]:
 
 
 def run(seed: int = 0) -> dict:
-    n_seeds = int(os.environ.get("AERSOM_PAPER_SEEDS", N_SEEDS))
+    n_seeds = _env_int("AERSOM_PAPER_SEEDS", N_SEEDS, 1)
     seeds = list(range(seed, seed + n_seeds))
     names, with_missions = _selected()
     prev_missions, prev_rows, prev_bench = _previous(seeds)
@@ -334,7 +350,7 @@ def run(seed: int = 0) -> dict:
     jobs = [("bench", n, seed) for n in names] + jobs
     bench = {}
     missions = {v: [None] * len(seeds) for v in variants} if with_missions else {}
-    workers = max(1, min(len(jobs), int(os.environ.get("AERSOM_PAPER_WORKERS", os.cpu_count() or 1))))
+    workers = min(len(jobs), _env_int("AERSOM_PAPER_WORKERS", os.cpu_count() or 1, 1))
     with ProcessPoolExecutor(max_workers=max(workers, 1)) as pool:
         futs = [pool.submit(_bench, n, s) if kind == "bench" else pool.submit(_mission, n, s) for kind, n, s in jobs]
         for f in futs:

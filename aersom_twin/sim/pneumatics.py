@@ -23,21 +23,8 @@ class PlayOperators:
         self.r = np.asarray(radii, float).copy()
         self.s = np.zeros((channels, len(self.r)))
 
-    @property
-    def state(self) -> np.ndarray:
-        return self.s.copy()
-
-    @state.setter
-    def state(self, value: np.ndarray) -> None:
-        self.s[...] = np.broadcast_to(np.asarray(value, float), self.s.shape)
-
     def reset(self, x0: np.ndarray) -> None:
         self.s[...] = np.asarray(x0, float)[:, None]
-
-    def update(self, x: np.ndarray) -> np.ndarray:
-        """Input (channels,) -> outputs (channels, n)."""
-        _k.play_update(self.s, self.r, np.ascontiguousarray(x, dtype=float))
-        return self.s.copy()
 
 
 class BellowsHysteresis:
