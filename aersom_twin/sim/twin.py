@@ -328,7 +328,7 @@ class Twin:
         self._pressure_meas[:] = 0.0
         self._warn0 = 0
         self._nstep = 0
-        self._next_check = 10
+        self._next_check = 20
         self.set_on_stand(cfg.on_stand if on_stand is None else bool(on_stand))
         self._ctrl_cmd = None
         self._ctrl_rotor[:] = self.omega * self.omega * self._cF
@@ -447,7 +447,7 @@ class Twin:
 
     def _apply_tool_controls(self, cmd: Command) -> None:
         d = self.data
-        self._ctrl_cmd = cmd
+        self._ctrl_cmd = (cmd.gripper_opening_m, cmd.spindle_speed_rad_s)
         if self._act_grip is not None:
             d.ctrl[self._act_grip] = min(max(float(cmd.gripper_opening_m), 0.0), self._grip_max) / 2
         if self._act_spindle is not None:
@@ -551,7 +551,7 @@ class Twin:
         if src is not self._wcmd_src:  # clipped motor command, kept until the command array changes
             self._wcmd_src = src
             np.minimum(np.maximum(src, self._w_lo), self._w_hi, out=self._wcmd)
-        if cmd is not self._ctrl_cmd:
+        if self._ctrl_cmd != (cmd.gripper_opening_m, cmd.spindle_speed_rad_s):  # the loops renew the Command at 200 Hz
             self._apply_tool_controls(cmd)
         if self._contact_free_z_m != math.inf:
             n_max = self._update_contact_skip(n_max)
@@ -573,8 +573,8 @@ class Twin:
         if self._mc_i[_k.MI_PULLED] < self._mc_i[_k.MI_COUNT]:
             self._pull_mocap()
         self._nstep += done
-        if self._nstep >= self._next_check:  # every 10 steps, and at the end of every step() call
-            self._next_check = self._nstep + 10
+        if self._nstep >= self._next_check:  # every 20 steps, and at the end of every step() call
+            self._next_check = self._nstep + 20
             self._check()
         return done
 
