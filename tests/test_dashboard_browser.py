@@ -119,12 +119,16 @@ def test_a_second_tab_sees_the_same_twin_and_closing_it_stops_nothing(page, serv
     second.goto(served.url)
     second.get_by_text("Sim time").first.wait_for(timeout=60_000)
     time.sleep(1.0)
-    # one shared twin: the second tab's sim time lies between two readings of the first
-    # (reads are slow on a loaded machine; each tab's status refreshes at 4 Hz)
+    # one shared twin: the second tab is not behind the first (a twin of its own would have
+    # started at 0 when the tab opened), and the first tab's display then reaches the second's
+    # reading (a browser busy rendering in software shows the shared clock late, not another one)
     t1a = sim_time(page)
     t2 = sim_time(second)
-    t1b = sim_time(page)
-    assert t1a - 0.6 <= t2 <= t1b + 0.6
+    assert t2 >= t1a - 0.6
+    deadline = time.monotonic() + 15.0
+    while (t1b := sim_time(page)) < t2 - 0.6 and time.monotonic() < deadline:
+        time.sleep(0.25)
+    assert t2 - 0.6 <= t1b <= t2 + 20.0
     second.close()
     time.sleep(1.0)
     assert sim_time(page) > t1b
