@@ -290,6 +290,11 @@ class SimArmParams:
     rotary_friction_regularization_rad_s: float = 0.01
     gripper_kp_N_m: float = 2000.0  # assumed: XC330 position loop stiffness at the finger
     gripper_force_max_n: float = 15.0  # assumed: XC330-T288 0.92 N m on a ~25 mm finger lever / 2.5 safety
+    # XC330-T288 no-load 114 rpm on the ~25 mm finger lever: the fingers close at most this fast. The
+    # motor's torque falls linearly with speed (back EMF), so its force is the servo's minus a damping
+    # F_max / v_max (gripper_finger_damping_Ns_m). Without it 15 N on ~30 g fingers closed at ~4 m/s,
+    # tunnelled through the 9 mm line and ran 9 mm past the closed stop.
+    gripper_no_load_speed_m_s: float = 114.0 * 2.0 * math.pi / 60.0 * 0.025
     # assumed: the rack-and-pinion between the fingers as a spring-damper (a small servo gripper's
     # gear train yields ~0.4 mm when one finger is blocked at full force: F_max / 2k); its mode
     # (two ~28 g fingers incl. armature) stays at omega dt ~1.2 at 1 kHz, damped near critical
@@ -297,6 +302,12 @@ class SimArmParams:
     gripper_sync_damping_Ns_m: float = 30.0
     gripper_stop_beyond_travel_m: float = 0.002  # assumed: finger stops 2 mm past the servo's travel
     spindle_kv_Nms_rad: float = 0.1  # assumed: velocity loop of the spindle servo
+
+    @property
+    def gripper_finger_damping_Ns_m(self) -> float:
+        """Per finger: the servo's force acts half on each finger (rack and pinion), so the
+        no-load closing speed F_max / (2 c) is the motor's."""
+        return self.gripper_force_max_n / (2.0 * self.gripper_no_load_speed_m_s)
 
 
 @dataclass(frozen=True, kw_only=True)

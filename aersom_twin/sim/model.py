@@ -285,7 +285,7 @@ def build_spec(config: ModelConfig = ModelConfig()) -> mujoco.MjSpec:
             # the mechanical stop lies past the servo's travel: an open gripper does not sit on its stop
             f.add_joint(name=f"gripper_finger_{side}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[s, 0, 0],
                         range=[0.0, half + sp.gripper_stop_beyond_travel_m],
-                        limited=mujoco.mjtLimited.mjLIMITED_TRUE, damping=2.0, armature=0.01)
+                        limited=mujoco.mjtLimited.mjLIMITED_TRUE, damping=sp.gripper_finger_damping_Ns_m, armature=0.01)
             # finger inner face at x = s*(joint + 0.003) when joint = half the opening
             _geom(f, f"gripper_finger_{side}_pad", mujoco.mjtGeom.mjGEOM_BOX, (0.004, 0.012, 0.022), pos=(s * 0.004, 0, 0.022),
                   rgba=(0.85, 0.85, 0.9, 1), coll=_ROBOT, friction=[1.2, 0.01, 0.0001])
