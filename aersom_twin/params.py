@@ -249,7 +249,11 @@ class SimArmParams:
     # q_j in {-0.08, -0.07} (150 g / 350 g differences: q_u 0.2 -> 13.4 / 25.6 mm, 0.15 -> 13.1 /
     # 23.9 mm, 0.12 -> 12.7 / 22.3 mm; q_j moves them < 0.1 mm; chosen 0.15 / -0.08). Damping and axial stiffness are assumed (silicone bellows are heavily damped; the
     # axial stiffness keeps the unpressurised chambers near 165 mm when one contracts, as the
-    # kinematic model assumes).
+    # kinematic model assumes). Known limit: these viscous axial dampings leave the vehicle's 8.9 kg on
+    # the 11 segments in series at zeta ~0.001, so a tool pressed on a surface in flight bounces
+    # (~3.6 Hz on the nut). Damping that mode at zeta 0.3 (2.3-4.0 kN s/m per segment) removed the
+    # bounce but slowed the chamber contraction and made the paper table worse (80 vs 85 of 156 rows
+    # agreeing); a viscoelastic per-segment model would need arm damping data the paper lacks.
     # unjammed axial_N_m: calibrated to the kinematic model's chamber range (SoftArmParams
     # l_min = 145 mm): three bellows at radius h are the arm's elastic element, so a segment's
     # axial stiffness is ~2 k_bend / h^2 (~142 kN/m with the secant bend stiffness at the workspace
