@@ -439,5 +439,10 @@ def test_bad_reset_and_rotor_inputs_are_refused_and_lose_nothing():
     with pytest.raises(ValueError, match="rotor speeds must be 6 finite"):
         tw.omega = np.zeros(4)
     assert np.all(tw.omega > 0)
+    held = tw.command
+    for field in ("gripper_opening_m", "spindle_speed_rad_s", "eta_target_rad"):
+        with pytest.raises(ValueError, match=f"{field} must be finite"):
+            tw.set_command(**{field: float("nan")})
+        assert tw.command is held  # the held command is kept
     tw.step(0.1)  # and it runs on
-    assert tw.time_s > t0
+    assert tw.time_s > t0 and tw.warnings() == {}

@@ -353,8 +353,9 @@ class Twin:
             raise ValueError(f"rotor_speed_cmd_rad_s must be 6 finite numbers, got {r!r}")
         if pc.shape != (3,) or not np.all(np.isfinite(pc)):
             raise ValueError(f"chamber_pressure_cmd_kpa must be 3 finite numbers, got {pc!r}")
-        if not math.isfinite(cmd.eta_target_rad):
-            raise ValueError("eta_target_rad must be finite")
+        for name in ("eta_target_rad", "gripper_opening_m", "spindle_speed_rad_s"):
+            if not math.isfinite(getattr(cmd, name)):
+                raise ValueError(f"{name} must be finite, got {getattr(cmd, name)!r}")
         self.command = cmd
         self._wcmd_src = None
 
