@@ -38,3 +38,21 @@ def test_bad_paper_settings_are_a_clear_error_before_any_run():
                            text=True, timeout=120, env={**os.environ, **env})
         assert r.returncode == 1 and words in r.stderr and "Traceback" not in r.stderr, r.stderr
         assert r.stdout == ""
+
+
+def test_replay_of_a_folder_or_an_unreadable_file_is_one_line(tmp_path, monkeypatch, capsys):
+    r = run_cli("replay", str(tmp_path))
+    assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
+    assert r.stderr.strip() == f"aersom-twin: {tmp_path}: cannot read it (Is a directory)"
+    from aersom_twin import cli
+    from aersom_twin.recording import reader
+
+    f = tmp_path / "run.mcap"
+    f.write_bytes(b"")
+
+    def no_permission(path, *a, **k):  # tests run as root, where chmod 000 still reads
+        raise PermissionError(13, "Permission denied", str(path))
+
+    monkeypatch.setattr(reader, "open", no_permission, raising=False)
+    assert cli.main(["replay", str(f)]) == 1
+    assert capsys.readouterr().err.strip() == f"aersom-twin: {f}: cannot read it (Permission denied)"

@@ -68,6 +68,8 @@ def _replay(args: argparse.Namespace) -> int:
         rep = replay(args.file)
     except FileNotFoundError:
         return fail(f"{args.file}: no such file")
+    except OSError as exc:  # a folder, no permission, an I/O error: one line, no traceback
+        return fail(f"{args.file}: cannot read it ({exc.strerror or type(exc).__name__})")
     except (MissionError, ValueError, KeyError) as exc:
         return fail(f"{args.file}: not a readable aersom-twin recording: {str(exc).splitlines()[0]}")
     if args.json:

@@ -46,6 +46,8 @@ class Recording:
     @classmethod
     def open(cls, path: str | Path) -> "Recording":
         path = str(path)
+        with open(path, "rb"):  # a missing, unreadable or folder path raises its own OSError here, not
+            pass  # a confusing one from the streaming fallback
         try:
             rec = _read_indexed(path)
         except Exception:  # noqa: BLE001 - any failure of the indexed read means: stream it
