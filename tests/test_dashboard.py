@@ -91,3 +91,50 @@ def test_contact_mission_yaml_validates_with_blade_task_and_planned_angles(tmp_p
     assert m.scene.task is not None and m.scene.task.kind == "blade"
     appr = m.phases[6]
     assert np.allclose(appr.target.point_m, (1.01, -0.40, 1.32)) and m.phases[5].eta_deg == 25.1
+
+
+class _FakeScene:
+    def __init__(self) -> None:
+        self.nodes: dict = {}
+
+    def add_icosphere(self, name: str, **kw):
+        import types
+
+        self.nodes[name] = h = types.SimpleNamespace(visible=True, position=kw.get("position"), **kw)
+        return h
+
+
+def test_reference_marker_hidden_while_no_flight_controller_tracks_one():
+    """A stand-mounted twin (no flight controller) has no reference to draw: the orange marker
+    must not stay at the last hover reference; it comes back with the next flying twin."""
+    import time
+    import types
+
+    from aersom_twin.dashboard.runtime import LiveTwin
+    from aersom_twin.dashboard.scene import SceneSync
+    from aersom_twin.dashboard.twin_setup import LiveSetup
+    from aersom_twin.sim import ModelConfig, Twin, TwinConfig
+
+    setup = LiveSetup(default_scene=False)
+    live = LiveTwin(setup.make_twin)
+    scene = _FakeScene()
+    sync = SceneSync(types.SimpleNamespace(scene=scene), live)
+
+    def draw() -> None:  # what the scene loop does with each new snapshot
+        snap = live._take_snapshot(time.perf_counter(), 1.0)
+        sync._show_reference(snap.extra.get("reference_p_IB"))
+
+    draw()
+    marker = scene.nodes["/targets/reference"]
+    assert marker.visible and np.allclose(marker.position, setup.hover_p_IB)
+
+    stand = Twin(TwinConfig(model=ModelConfig(end_effector="gripper", arm_type="soft")))
+    stand.reset(0, on_stand=True)
+    assert stand.flight is None and stand.flight_reference is not None  # a reference nobody tracks
+    live.replace_twin(stand)
+    draw()
+    assert not marker.visible
+
+    live.replace_twin(setup.make_twin())
+    draw()
+    assert marker.visible and list(scene.nodes) == ["/targets/reference"]

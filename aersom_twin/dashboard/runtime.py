@@ -126,6 +126,15 @@ def body_pose_list(twin: Any) -> list[tuple[str, np.ndarray, np.ndarray]]:
     return list(poses)
 
 
+def flight_reference_now(twin: Any, t_s: float | None = None) -> Any:
+    """The flight reference ``twin`` holds at ``t_s`` (default: its own time), a callable
+    reference evaluated there; None when it has none."""
+    ref = getattr(twin, "flight_reference", None)
+    if callable(ref):
+        ref = ref(float(twin.time_s if t_s is None else t_s))
+    return ref
+
+
 Sampler = Callable[[Any, Any, Any], dict[str, float]]
 
 
@@ -322,10 +331,9 @@ class LiveTwin:
                 log.warning("chart sampler failed: %s", exc)
         extra_fn = getattr(self.driver, "extra", None)
         extra = extra_fn() if callable(extra_fn) else {}
-        ref = getattr(twin, "flight_reference", None)
-        if callable(ref):
-            ref = ref(float(state.t_s))
-        if ref is not None and getattr(twin, "flight", None) is not None:
+        # only a flight controller tracks a reference (a stand-mounted twin has none to draw)
+        ref = flight_reference_now(twin, state.t_s) if getattr(twin, "flight", None) is not None else None
+        if ref is not None:
             extra["reference_p_IB"] = np.asarray(ref.p_IB_d, dtype=float)
         return LiveSnapshot(
             t_s=float(state.t_s),

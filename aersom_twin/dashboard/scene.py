@@ -171,13 +171,19 @@ class SceneSync:
         self.frames_sent += 1
 
     def _show_reference(self, p) -> None:
-        """The flight reference the controller tracks now (the mission's or the gizmo's)."""
+        """The flight reference the controller tracks now (the mission's or the gizmo's); hidden
+        while there is none (a stand-mounted twin has no flight controller)."""
+        h = self._target_handle
         if p is None:
+            if h is not None and h.visible:
+                h.visible = False
             return
-        if self._target_handle is None:
-            self._target_handle = self.server.scene.add_icosphere(
+        if h is None:
+            h = self._target_handle = self.server.scene.add_icosphere(
                 "/targets/reference", radius=0.025, color=(255, 170, 0), opacity=0.8, cast_shadow=False)
-        self._target_handle.position = tuple(float(x) for x in p)
+        elif not h.visible:
+            h.visible = True
+        h.position = tuple(float(x) for x in p)
 
     def set_trail_visible(self, visible: bool) -> None:
         self.show_trail = visible

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from aersom_twin.dashboard.runtime import flight_reference_now
 from aersom_twin.interfaces import FlightReference
 
 log = logging.getLogger("aersom_twin.dashboard")
@@ -96,9 +97,7 @@ class LiveSetup:
     @staticmethod
     def initial_reference(twin: Any) -> FlightReference:
         """The twin's flight reference now (a callable reference is evaluated at its time)."""
-        ref = twin.flight_reference
-        if callable(ref):
-            ref = ref(float(twin.time_s))
+        ref = flight_reference_now(twin)
         if ref is None:
             state = twin.state()
             ref = FlightReference(p_IB_d=np.asarray(state.vehicle.p_IB), R_IB_d=np.asarray(state.vehicle.R_IB))
