@@ -98,9 +98,10 @@ def valve_duty(prm, p_cmd, p_meas, duty):
 
 
 @njit(**_JIT)
-def pneumatics_step(st, prm, p, on_until, von, duty, s, r, w, hyst_in, eff, p_cmd, p_meas, jam, dt):
+def pneumatics_step(st, prm, p, on_until, von, duty, s, r, w, eff, p_cmd, p_meas, jam, dt):
     """Advance the pneumatics by dt (see ``PneumaticsPlant.step``); ``eff`` (3,) <- the effective
-    pull pressures. Returns nothing; all state is in the arrays."""
+    pull pressures. Returns nothing; all state is in the arrays. ``st[ST_HYST_VALID]`` says the
+    hysteresis has seen the current ``p`` (only this function changes ``p``; reset clears it)."""
     period = prm[PRM_PERIOD]
     if st[ST_PHASE] <= 1e-12:
         valve_duty(prm, p_cmd, p_meas, duty)
@@ -127,7 +128,7 @@ def pneumatics_step(st, prm, p, on_until, von, duty, s, r, w, hyst_in, eff, p_cm
         if -SETTLED_KPA < q - target < SETTLED_KPA:  # arrived: the decay would only crawl in the last digits
             q = target
         q = min(max(q, lo), hi)
-        if q != p[i] or q != hyst_in[i]:
+        if q != p[i]:
             same = False
         p[i] = q
     lt = pump if jam else 0.0
@@ -136,8 +137,6 @@ def pneumatics_step(st, prm, p, on_until, von, duty, s, r, w, hyst_in, eff, p_cm
         # settled (vented or fully evacuated, valves steady): the play operators are idempotent
         # for a repeated input, so the hysteresis output is the last one, exactly
         return
-    for i in range(p.shape[0]):
-        hyst_in[i] = p[i]
     st[ST_HYST_VALID] = 1.0
     play_update(s, r, p)
     hysteresis_output(s, w, prm[PRM_LIN], prm[PRM_QUAD], prm[PRM_SCALE], p, eff)
@@ -364,7 +363,7 @@ def twin_steps(
     p_cmd, jam, layer_mode, kf, qc, eta_target, dist_table,
     # the rest is fixed for a Twin (its arrays are updated in place)
     dt, m_ptr, d_ptr,
-    pst, pprm, p, on_until, von, duty, hs, hr, hw, hyst_in, eff, p_meas,
+    pst, pprm, p, on_until, von, duty, hs, hr, hw, eff, p_meas,
     jam_on_kpa, jam_off_kpa, qv, rest_xy, k_xy, dk_xy, stiff_xy, ctrl_chamber, force_per_kpa,
     omega, w_cmd, motor_a, ctrl_rotor, c_F,
     sv, sp, qpos, qvel, qadr_rot, dadr_rot, ctrl, act_servo, act_friction, friction_Nm, friction_reg,
@@ -388,7 +387,7 @@ def twin_steps(
                     break  # Python draws the next noise rows (k > 0 here: it refills before each call)
                 pressure_sample(p, p_meas, pr_i, pr_f, pr_noise)
                 pr_f[PF_NEXT] += pr_f[PF_PERIOD]
-            pneumatics_step(pst, pprm, p, on_until, von, duty, hs, hr, hw, hyst_in, eff, p_cmd, p_meas, jam, dt)
+            pneumatics_step(pst, pprm, p, on_until, von, duty, hs, hr, hw, eff, p_cmd, p_meas, jam, dt)
             if layer_mode == LAYER_UNJAMMED and pst[ST_P_LAYER] <= jam_on_kpa:
                 return k, t, JAM_SWITCH
             if layer_mode == LAYER_JAMMED and pst[ST_P_LAYER] >= jam_off_kpa:

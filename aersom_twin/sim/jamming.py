@@ -62,13 +62,13 @@ class StiffeningLayer:
         # (bend_x, bend_y, axial) triples at consecutive joints / qpos addresses: the x and y hinges
         # of all segments as one (n, 2) view, so the per-step refresh is a handful of array ops
         n = self.n_seg
-        self._xy = None
+        self._q0_xy = None  # qpos address of the first (bend_x, bend_y, axial) triple
         self._qv = None
         sl = (self.jnt_x, self.jnt_y, self.jnt_a, self.qadr_x, self.qadr_y, self.qadr_a)
         if n > 1 and all(isinstance(v, slice) and v.step == 3 for v in sl) and \
                 self.jnt_y.start == self.jnt_x.start + 1 and self.jnt_a.start == self.jnt_x.start + 2 and \
                 self.qadr_y.start == self.qadr_x.start + 1 and self.qadr_a.start == self.qadr_x.start + 2:
-            self._xy = (self.qadr_x.start, self.jnt_x.start)
+            self._q0_xy = self.qadr_x.start
             j0 = self.jnt_x.start
             self._stiff_xy = model.jnt_stiffness[j0:j0 + 3 * n].reshape(n, 3)[:, :2]
         self.jammed = False
@@ -129,16 +129,17 @@ class StiffeningLayer:
 
     def qpos_xy_view(self, qpos: np.ndarray) -> np.ndarray | None:
         """(n, 2) view of the x and y hinge angles in ``qpos`` (None for a layout without one)."""
-        if self._xy is None or qpos.ndim != 1 or not qpos.flags.c_contiguous:
+        if self._q0_xy is None or qpos.ndim != 1 or not qpos.flags.c_contiguous:
             return None
         qv = self._qv
         if qv is None or qv[0] is not qpos:  # kept while the same qpos array is passed
-            q0 = self._xy[0]
+            q0 = self._q0_xy
             qv = self._qv = (qpos, qpos[q0:q0 + 3 * self.n_seg].reshape(self.n_seg, 3)[:, :2])
         return qv[1]
 
     def update(self, qpos: np.ndarray) -> None:
-        """Secant hardening from the current deflection (call every physics step)."""
+        """Secant hardening from the current deflection. Inside ``Twin`` the compiled loop does this
+        every physics step (``_kernels.layer_refresh``); this entry serves jam switches and tests."""
         qc = self._qc
         if not math.isfinite(qc):
             return

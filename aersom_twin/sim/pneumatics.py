@@ -79,7 +79,6 @@ class PneumaticsPlant:
         self.on_until = np.zeros(3)
         self.von = np.zeros(3, bool)
         self.duty = np.zeros(3)
-        self.hyst_in = np.zeros(3)
         self.effective_kpa = np.zeros(3)
         self.reset()
 
@@ -91,7 +90,6 @@ class PneumaticsPlant:
         self.von[:] = False
         self.duty[:] = 0.0
         self.effective_kpa[:] = 0.0
-        self.layer_valve_on = False
         self.hysteresis.reset(self.p)
 
     @property
@@ -99,27 +97,17 @@ class PneumaticsPlant:
         """Chamber pressures (3,) kPa (the plant's own array: copy it to keep it)."""
         return self.p
 
-    @p_chamber_kpa.setter
-    def p_chamber_kpa(self, value: np.ndarray) -> None:
-        self.p[:] = np.asarray(value, float)
-        self.st[_k.ST_HYST_VALID] = 0.0  # the hysteresis has not seen these yet
-
     @property
     def p_layer_kpa(self) -> float:
         return float(self.st[_k.ST_P_LAYER])
-
-    @property
-    def valve_on(self) -> np.ndarray:
-        return self.von.copy()
 
     def step(self, dt_s: float, p_cmd_kpa: np.ndarray, p_meas_kpa: np.ndarray, jam: bool) -> np.ndarray:
         """Advance by dt_s. ``p_meas_kpa`` (3,) the driver's sensed pressures. Returns the
         effective pull pressures (3,) (hysteresis output) that the bellows apply: the plant's own
         array, updated in place by the next step."""
-        self.layer_valve_on = bool(jam)
         h = self.hysteresis
         _k.pneumatics_step(self.st, self.prm, self.p, self.on_until, self.von, self.duty, h.play.s, h.play.r, h.w,
-                           self.hyst_in, self.effective_kpa, np.ascontiguousarray(p_cmd_kpa, dtype=float),
+                           self.effective_kpa, np.ascontiguousarray(p_cmd_kpa, dtype=float),
                            np.ascontiguousarray(p_meas_kpa, dtype=float), bool(jam), float(dt_s))
         return self.effective_kpa
 

@@ -17,7 +17,6 @@ class ServoModel:
     """State ``sv`` = (q_ref, v_ref, integral) of the profile and the PID; parameters ``sp``."""
 
     def __init__(self, params: ManipulatorParams = MANIPULATOR) -> None:
-        self.p = params
         sp = np.zeros(_k.SP_SIZE)
         sp[_k.SP_LIM] = math.radians(params.angle_limit_deg)
         sp[_k.SP_VMAX], sp[_k.SP_AMAX] = params.profile_speed_rad_s, params.profile_accel_rad_s2
@@ -30,24 +29,6 @@ class ServoModel:
 
     def reset(self, eta_rad: float) -> None:
         self.sv[:] = (float(eta_rad), 0.0, 0.0)
-
-    @property
-    def q_ref(self) -> float:
-        """Profile position, rad (joint side)."""
-        return float(self.sv[_k.SV_QREF])
-
-    @property
-    def v_ref(self) -> float:
-        return float(self.sv[_k.SV_VREF])
-
-    @property
-    def integral(self) -> float:
-        return float(self.sv[_k.SV_INT])
-
-    def torque(self, target_rad: float, q: float, qd: float, dt: float) -> float:
-        """Servo-side torque (N m, before the gear) for this step: the profile toward
-        ``target_rad`` (clamped to the angle limit), PID, torque-speed line."""
-        return float(_k.servo_torque(self.sv, self.sp, float(target_rad), float(q), float(qd), float(dt)))
 
 
 __all__ = ["ServoModel"]

@@ -130,7 +130,6 @@ class Twin:
         self._motor_a = math.exp(-self.dt / vp.motor_time_constant_s)
         self._force_per_kpa = config.model.sim_arm.chamber_force_max_n / abs(config.pneumatics.pump_vacuum_kpa)
         self._grip_max = config.model.end_effector_params.gripper_opening_max_m
-        self._vp = vp
         self._id_vehicle = m.body("vehicle").id
         self._jnt_free = m.joint("vehicle_free").id
         self._qadr_free = m.jnt_qposadr[self._jnt_free]
@@ -306,7 +305,6 @@ class Twin:
             self.layer.reset(cfg.stiffening_layer, jammed)
         if jammed:
             self.pneu.set_layer_pressure(cfg.pneumatics.pump_vacuum_kpa)
-        self._disturbances: list[ExternalForce] = []
         self._dist_table = np.zeros((0, _k.D_SIZE))
         self._tip_force_I[:] = 0.0
         self._dist_state[:] = (1.0, 0.0)  # (applied forces to clear, tip force on)
@@ -382,7 +380,6 @@ class Twin:
             raise ValueError("disturbance force_I_n must be 3 finite numbers")
         if disturbance.duration_s < 0 or disturbance.ramp_s < 0:
             raise ValueError("disturbance duration_s and ramp_s must be >= 0")
-        self._disturbances.append(disturbance)
         b = self.model.body(disturbance.body).id
         row = np.zeros(_k.D_SIZE)
         row[[_k.D_START, _k.D_DURATION, _k.D_RAMP, _k.D_BODY]] = (disturbance.start_s, disturbance.duration_s, disturbance.ramp_s, b)
@@ -400,7 +397,6 @@ class Twin:
         self._dist_state[1] = float(np.any(f))
 
     def clear_disturbances(self) -> None:
-        self._disturbances = []
         self._dist_table = np.zeros((0, _k.D_SIZE))
 
     def set_on_stand(self, on_stand: bool) -> None:
@@ -604,7 +600,7 @@ class Twin:
                 raise RuntimeError("the arm chain's joints must come in (bend_x, bend_y, axial) order")
         self._kernel_args = (
             self.dt, self._m_ptr, self._d_ptr,
-            pn.st, pn.prm, pn.p, pn.on_until, pn.von, pn.duty, h.play.s, h.play.r, h.w, pn.hyst_in, pn.effective_kpa, self._pressure_meas,
+            pn.st, pn.prm, pn.p, pn.on_until, pn.von, pn.duty, h.play.s, h.play.r, h.w, pn.effective_kpa, self._pressure_meas,
             self._jam_on_kpa, self._jam_off_kpa, qv, rest, kxy, dkxy, stiff, chamber, self._force_per_kpa,
             self._omega, self._wcmd, self._motor_a, self._ctrl_rotor, self._cF,
             sv.sv, sv.sp, self._qpos, self._qvel, int(self._qadr_rot), int(self._dadr_rot),
