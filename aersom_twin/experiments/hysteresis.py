@@ -67,7 +67,7 @@ def isotonic_test(twin, levels_kpa: list[float], settle_s: float = SETTLE_S, ave
         twin.step(settle_s)
         ps, ls = [], []
         for _ in range(n_avg):
-            twin.step(dt)
+            twin.step(dt, observe=False)
             s = twin.sensors()
             ps.append(s.chamber_pressure_kpa)
             ls.append(s.chamber_length_m)

@@ -11,7 +11,9 @@ from aersom_twin.sim.twin import SimulationError, Twin, TwinConfig
 
 def mj_step_per_s(duration_s: float = 2.0, config: ModelConfig | None = None, cpu_time: bool = False) -> float:
     """Bare ``mj_step`` rate of the full model (gripper, soft arm, floor) as the twin flies:
-    hovering open loop on the allocated rotor speeds, gripper open, nothing in contact; steps per
+    hovering open loop on the allocated rotor speeds, gripper open, nothing in contact (and, as
+    in the twin's flight, collision detection off: the twin disables it while the floor is out of
+    reach, and that flag is still set when MuJoCo is timed alone); steps per
     second of wall time (``cpu_time``: per second of this process's CPU time, which a busy shared
     machine disturbs less)."""
     import time

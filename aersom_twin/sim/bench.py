@@ -98,7 +98,7 @@ def push_test(
             anchor += ANCHOR_GAIN_1_S * (target - delta) * twin.dt
             f = max(0.0, PROBE_STIFFNESS_N_M * (anchor - delta) - PROBE_DAMPING_NS_M * v)
             twin.set_tip_force(f * n)
-            twin.step()
+            twin.step(observe=False)  # one physics step; the probe reads the tip itself
             if i >= avg_from:
                 acc.append(f)
         disp.append(round(k * step_mm, 3))
