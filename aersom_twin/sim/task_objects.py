@@ -211,7 +211,8 @@ class PegHole:
         below = 0.0 if h <= r_p else (h - r_p) / math.tan(math.radians(self.bolt_chamfer_deg))
         return self.countersink_depth_m + min(below, self.chamfer_height_m)
 
-    def _ring(self, body, name: str, r_in: float, r_out: float, z_top: float, z_bot: float, n: int, collision, fr, rgba):
+    def _ring(self, body, name: str, r_in: float, r_out: float, z_top: float, z_bot: float, n: int, collision, fr, rgba,
+              priority: int = 0):
         """n boxes whose inner faces form an n-gon of apothem r_in (corners overlap the neighbours)."""
         w = r_out * math.tan(math.pi / n) * 1.05
         for k in range(n):
@@ -223,27 +224,27 @@ class PegHole:
             g.quat = [math.cos(phi / 2), 0.0, 0.0, math.sin(phi / 2)]
             _set(g, collision)
             g.friction = fr
-            g.priority = 1 if "_nut_" in name else 0
+            g.priority = priority
 
     def _cone(self, body, name: str, r_in: float, r_out: float, z_in: float, slope_rad: float, n: int, collision, fr, rgba,
-              thickness_m: float = 0.002):
+              thickness_m: float = 0.002, priority: int = 0):
         """n thin slabs whose top faces rise from (r_in, z_in) outwards at ``slope_rad`` to r_out."""
         half_r = (r_out - r_in) / 2 / math.cos(slope_rad)
         w = r_out * math.tan(math.pi / n) * 1.05
         rc = (r_in + r_out) / 2
         zc = z_in + (rc - r_in) * math.tan(slope_rad) - thickness_m * math.cos(slope_rad)
+        # slab frame: x radial (tilted up by slope), y tangential, z slab normal
+        Ry = np.array([[math.cos(-slope_rad), 0, math.sin(-slope_rad)], [0, 1, 0],
+                       [-math.sin(-slope_rad), 0, math.cos(-slope_rad)]])
         for k in range(n):
             phi = 2 * math.pi * k / n
-            # slab frame: x radial (tilted up by slope), y tangential, z slab normal
             Rz = np.array([[math.cos(phi), -math.sin(phi), 0], [math.sin(phi), math.cos(phi), 0], [0, 0, 1]])
-            Ry = np.array([[math.cos(-slope_rad), 0, math.sin(-slope_rad)], [0, 1, 0],
-                           [-math.sin(-slope_rad), 0, math.cos(-slope_rad)]])
             g = body.add_geom(name=f"{name}{k}", type=mujoco.mjtGeom.mjGEOM_BOX, size=[half_r, w, thickness_m],
                               pos=[rc * math.cos(phi), rc * math.sin(phi), zc], rgba=rgba)
             g.quat = _quat_from_R(Rz @ Ry)
             _set(g, collision)
             g.friction = fr
-            g.priority = 1 if "_nut_" in name else 0
+            g.priority = priority
 
     def build(self, spec: mujoco.MjSpec, collision: dict) -> None:
         p0 = np.asarray(self.p_I_m, float)
@@ -268,13 +269,14 @@ class PegHole:
         r_cs, r_1 = self.countersink_diameter_m / 2, self.minor_diameter_m / 2
         frn = [self.nut_friction, 0.005, 0.0001]  # priority 1 below: the nut's friction, not max(bolt, nut)
         nut_rgba = [0.75, 0.75, 0.2, 1]
-        self._ring(body, f"scene_{self.name}_nut_face", r_cs, self.nut_radius_m, z_f, z_f - h_cs, n, collision, frn, nut_rgba)
+        self._ring(body, f"scene_{self.name}_nut_face", r_cs, self.nut_radius_m, z_f, z_f - h_cs, n, collision, frn, nut_rgba,
+                   priority=1)
         self._cone(body, f"scene_{self.name}_nut_countersink", r_1, r_cs, z_f - h_cs,
-                   math.radians(90.0 - self.countersink_deg / 2), n, collision, frn, nut_rgba, thickness_m=0.001)
+                   math.radians(90.0 - self.countersink_deg / 2), n, collision, frn, nut_rgba, thickness_m=0.001, priority=1)
         self._ring(body, f"scene_{self.name}_nut_thread", r_1, self.nut_radius_m, z_f - h_cs, z_f - self.nut_height_m, n,
-                   collision, frn, nut_rgba)
+                   collision, frn, nut_rgba, priority=1)
         body.add_site(name=f"scene_{self.name}_nut_face", pos=[0, 0, z_f], size=[0.003, 0, 0])
-        # the bolt in the socket: from the socket face along z of the spindle; its end rounded (radius d/2)
+        # the bolt in the socket: from the socket face along z of the spindle; its end chamfered (ISO 4753) or rounded
         sp = spec.body("bolt_spindle")
         if sp is None:
             raise ValueError("PegHole needs the bolt installer (end_effector 'bolt') to carry the bolt")
@@ -311,6 +313,9 @@ def _quat_from_R(R: np.ndarray) -> list[float]:
     q = np.zeros(4)
     mujoco.mju_mat2Quat(q, np.asarray(R, float).ravel())
     return [float(x) for x in q]
+
+
+_BORE_AXIS = np.array([0.0, 0.0, 1.0])  # the peg hole's axis, out of the hole (read only)
 
 
 class NutThread:
@@ -364,7 +369,7 @@ class NutThread:
 
     def update(self, twin=None) -> None:
         o, m, d = self.obj, self.m, self.d
-        a = np.array([0.0, 0.0, 1.0])  # bore axis (out of the hole)
+        a = _BORE_AXIS
         p_face = d.site_xpos[self.site_face]
         p_tip = d.site_xpos[self.site_tip]
         u = d.xmat[self.body_sp].reshape(3, 3)[:, 2]  # bolt axis, tip-ward
@@ -376,8 +381,9 @@ class NutThread:
         if not self.engaged:
             # the flank catches only while the bolt turns in; resting, the end sits on the crests (contact)
             turning = float(d.qvel[self.dadr]) > o.engage_speed_rad_s
-            resting = depth > o.seated_depth_m(self.lateral_m) - o.seat_tolerance_m  # on the crests, not falling in
-            if turning and resting and self.lateral_m < o.thread_overlap_m:
+            # resting: on the crests, not falling in (evaluated only when it can matter)
+            if turning and self.lateral_m < o.thread_overlap_m and \
+                    depth > o.seated_depth_m(self.lateral_m) - o.seat_tolerance_m:
                 self.engaged = True
                 self._theta0 = theta
                 self._advance0_m = o.seated_depth_m()  # the thread starts at the crests, on the axis
