@@ -56,3 +56,22 @@ def test_replay_of_a_folder_or_an_unreadable_file_is_one_line(tmp_path, monkeypa
     monkeypatch.setattr(reader, "open", no_permission, raising=False)
     assert cli.main(["replay", str(f)]) == 1
     assert capsys.readouterr().err.strip() == f"aersom-twin: {f}: cannot read it (Permission denied)"
+
+
+def test_a_bug_inside_an_experiment_keeps_its_traceback(monkeypatch):
+    """Only bad input (ExperimentInputError) is one line; a ValueError from the code itself (a numpy
+    shape error, a non-finite wrench) after a long run is a bug and must not be reduced to one line."""
+    import types
+
+    import pytest
+
+    from aersom_twin import cli, experiments
+    from aersom_twin.experiments.paper import ExperimentInputError
+
+    def bug(seed=0):
+        raise ValueError("operands could not be broadcast together with shapes (3,) (4,)")
+
+    monkeypatch.setattr(experiments, "load", lambda name: types.SimpleNamespace(run=bug, render=str))
+    with pytest.raises(ValueError, match="broadcast"):
+        cli.main(["experiment", "workspace"])
+    assert issubclass(ExperimentInputError, ValueError)

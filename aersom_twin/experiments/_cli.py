@@ -14,10 +14,12 @@ def _run(args: argparse.Namespace) -> int:
         module = experiments.load(args.name)
     except KeyError as exc:
         return fail(str(exc.args[0]))
+    from aersom_twin.experiments.paper import ExperimentInputError
+
     try:
         report = module.run(seed=args.seed)
-    except ValueError as exc:  # bad input (an environment setting, a report file): one line, no traceback
-        return fail(f"experiment {args.name}: {exc}")
+    except ExperimentInputError as exc:  # bad input (an environment setting, a report file): one line, no
+        return fail(f"experiment {args.name}: {exc}")  # traceback; any other error is a bug and keeps it
     ok = getattr(module, "passed", lambda r: True)(report)
     if args.json:
         print_json(report)

@@ -41,6 +41,12 @@ VARIANTS = {
 }
 
 
+class ExperimentInputError(ValueError):
+    """Bad input to an experiment: an ``AERSOM_PAPER_*`` setting or an unreadable ``AERSOM_PAPER_FROM``
+    report. ``aersom-twin experiment`` prints it as one line (exit 1); any other exception is a bug
+    and keeps its traceback."""
+
+
 # ----------------------------------------------------------------------------- workers
 
 
@@ -299,7 +305,7 @@ def _env_int(name: str, default: int, minimum: int) -> int:
     except ValueError:
         value = minimum - 1
     if value < minimum:
-        raise ValueError(f"environment variable {name} must be an integer >= {minimum}, got {raw!r}")
+        raise ExperimentInputError(f"environment variable {name} must be an integer >= {minimum}, got {raw!r}")
     return value
 
 
@@ -324,9 +330,9 @@ def _previous(seeds: list[int]) -> tuple[dict, list[dict], set]:
         try:
             rep = json.loads(Path(f).read_text())
         except (OSError, ValueError) as exc:
-            raise ValueError(f"AERSOM_PAPER_FROM: cannot read the report {f}: {exc}") from None
+            raise ExperimentInputError(f"AERSOM_PAPER_FROM: cannot read the report {f}: {exc}") from None
         if rep.get("seeds") != seeds:
-            raise ValueError(f"{f}: seeds {rep.get('seeds')} differ from {seeds}")
+            raise ExperimentInputError(f"{f}: seeds {rep.get('seeds')} differ from {seeds}")
         for v, runs in rep.get("missions", {}).items():
             if runs and all(r is not None for r in runs):
                 missions[v] = runs
@@ -388,4 +394,4 @@ def render(report: dict) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["N_SEEDS", "VARIANTS", "bench_rows", "mission_rows", "mission_summary", "passed", "render", "run"]
+__all__ = ["ExperimentInputError", "N_SEEDS", "VARIANTS", "bench_rows", "mission_rows", "mission_summary", "passed", "render", "run"]
