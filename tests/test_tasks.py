@@ -28,10 +28,17 @@ def test_line_sags_and_deflects_like_a_tensioned_string():
     k = 8
     body = line.segment_body(k)
     twin.step(3.0)
-    z_rest = float(twin.data.body(body).xpos[2])
+    # the line's vertical mode is lightly damped (one sample swings 0.6..1.5x the string sag): the rest
+    # sag is the mean over 3 s (several periods) of samples every 0.05 s
+    z = []
+    for _ in range(60):
+        z.append(float(twin.data.body(body).xpos[2]))
+        twin.step(0.05)
+    z_rest = float(np.mean(z))
     L = 2.4
     sag_string = line.mass_per_m_kg * 9.81 * L**2 / (8 * line.tension_n)  # parabolic string, mid-span
     assert 0.5 * sag_string < 0.7 - z_rest < 2.0 * sag_string
+    assert 0.85 * sag_string < 0.7 - z_rest < 1.2 * sag_string  # measured 1.03x (segments' own bending stiffness aside)
     F = 10.0
     twin.add_disturbance(ExternalForce(force_I_n=np.array([F, 0.0, 0.0]), start_s=twin.time_s, duration_s=5.0, ramp_s=0.5,
                                        body=body, point_B_m=np.array([0, 0, line.segment_length_m() / 2])))
@@ -55,12 +62,26 @@ def test_nut_thread_turns_an_aligned_bolt_and_stalls_a_misaligned_one(eta_deg, t
     twin.reset(0, jammed=False)  # tightening happens unjammed (paper: unjam, then tighten)
     twin.set_command(eta_target_rad=math.radians(eta_deg))
     (thread,) = task_runtime(twin.model, twin.data, twin.config.model.scene)
-    twin.set_command(spindle_speed_rad_s=10.0)
+    omega, T = 10.0, 2.0
+    twin.set_command(spindle_speed_rad_s=omega)
+    a_engage = t_engage = None
     for _ in range(400):  # 2 s
         thread.update(twin)
+        a_seen = twin.state().spindle_angle_rad  # the spindle angle this update saw
+        if thread.engaged and a_engage is None:
+            a_engage, t_engage = a_seen, twin.time_s
         twin.step(0.005)
     assert thread.engaged
     assert turns_min <= thread.turns <= turns_max
+    # the thread counts the spindle's turns since the flank caught, and the spindle turns no faster than commanded
+    assert thread.turns == pytest.approx((a_seen - a_engage) / (2 * math.pi), abs=1e-9)
+    assert thread.turns <= twin.state().spindle_angle_rad / (2 * math.pi) + 1e-9
+    assert thread.turns <= omega * T / (2 * math.pi) + 0.01
+    commanded_after_engage = omega * (twin.time_s - t_engage) / (2 * math.pi)  # 3.18 turns
+    if eta_deg == 90.0:  # the aligned bolt turns with the spindle (measured 0.88x the commanded turns)
+        assert thread.turns > 0.75 * commanded_after_engage
+    else:  # the misaligned one binds: the spindle stalls (measured 0.01x)
+        assert thread.turns < 0.05 * commanded_after_engage
     if eta_deg != 90.0:
         assert thread.resist_torque_Nm > twin.config.model.end_effector_params.spindle_stall_torque_Nm
     else:
@@ -144,6 +165,7 @@ def test_blade_mission_targets_are_random_contact_points_of_the_fitted_cloud():
         m = load_mission(MISSIONS / name).mission
         apps = [ph for ph in m.phases if ph.type == "approach"]
         rots = [ph for ph in m.phases if ph.type == "rotate"]
+        assert len(apps) == 3 and len(rots) == 2  # zip below would silently drop phases or targets
         for ph, k in zip(apps, (16, 5, 10)):
             np.testing.assert_allclose(ph.target.point_m, tg[k].p_I, atol=2e-4)
             np.testing.assert_allclose(ph.target.normal, tg[k].n_I, atol=2e-4)
