@@ -30,6 +30,12 @@ def test_paper_is_registered_and_rows_follow_the_numbers():
     peak_x = next(r for q, r in by.items() if q.startswith("peak e_x deviation (the paper's curve)"))
     assert peak_x["agrees"] and "jammed 2.7 / unjammed 1.8" in peak_x["twin"]
     assert all(r["agrees"] for q, r in by.items() if "soft (" in q and "spread" in q)
+    # soft (jammed) and soft (unjammed) against rigid, for each of the three disturbance families: not an empty all()
+    spread = {q: r for q, r in by.items() if "soft (" in q and "spread" in q}
+    assert len(spread) == 6
+    assert sum("soft (jammed)" in q for q in spread) == 3 and sum("soft (unjammed)" in q for q in spread) == 3
+    for q, r in spread.items():  # the per-seed att_std_deg of each side, averaged
+        assert ("soft 1.0 (n=5) / rigid 2.0 (n=5)" if "soft (jammed)" in q else "soft 0.8 (n=5) / rigid 2.0 (n=5)") in r["twin"]
     held = next(r for q, r in by.items() if q.startswith("line_grasp_rigid: line held"))
     assert not held["agrees"] and held["twin"] == "0/5"
     succ = next(r for q, r in by.items() if q.startswith("jam-then-unjam success"))
@@ -71,7 +77,17 @@ def test_reports_merge_without_rerunning(tmp_path, monkeypatch):
     assert rep["missions"]["peg_in_hole"] == runs["peg_in_hole"]
     assert bench_row in rep["rows"]
     assert any(r["quantity"].startswith("jam-then-unjam success") and r["twin"] == "2/2" for r in rep["rows"])
-    assert "paper" in paper.render(rep) or rep["total"] == len(rep["rows"])
+    text = paper.render(rep)
+    assert "paper" in text
+    assert rep["total"] == len(rep["rows"]) == 1 + len(paper.mission_rows(runs))  # the bench row once, the missions' rows once
+    assert rep["agree"] == sum(r["agrees"] for r in rep["rows"]) == rep["total"]
+    assert f"{rep['agree']}/{rep['total']} rows agree" in text and "(seeds 0..1)" in text
+    lines = text.splitlines()
+    assert len(lines) == 2 + len(rep["rows"])  # title, header, one line per row
+    for r, line in zip(rep["rows"], lines[2:]):  # the merged values are what the table shows
+        assert r["experiment"] in line and r["quantity"][:90] in line and f"  {r['twin']}" in line and line.rstrip().endswith("yes")
+    assert any("139.0" in ln and ln.startswith("workspace (fig_forwardKin(c))") for ln in lines)  # the reused bench row
+    assert any("jam-then-unjam success" in ln and "  2/2  " in ln for ln in lines)  # the reused runs, two seeds
 
 
 def test_horizontal_grasp_rows_compare_soft_and_rigid_attitude_spread():
