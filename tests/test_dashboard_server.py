@@ -173,3 +173,71 @@ def test_one_mission_at_a_time_recorded_and_replayable(dash):
     assert dash.scene.paused and recordings.rec.duration_s == pytest.approx(res.sim_time_s, abs=0.02)
     recordings.stop_replay()
     assert not dash.scene.paused
+
+
+def test_ghost_planned_before_a_launch_or_new_surface_is_not_drawn_after_it(dash, monkeypatch):
+    """The ghost is planned on a worker thread after clicks pause: a mission launched, or the
+    points cleared by a new surface, while it plans must not leave it drawn afterwards."""
+    import threading
+
+    import aersom_twin.dashboard.ghost as ghost_mod
+    from aersom_twin.dashboard import _perception as P
+    from aersom_twin.dashboard.panels.missions import MissionPanel
+
+    contacts = dash.panels["Contacts"]
+    with contacts._ghost_lock:  # no plan of an earlier click in flight
+        pass
+    CT = P.get("ContactTarget")
+    real_plan = ghost_mod.plan
+
+    def one_point() -> None:
+        with contacts._lock:
+            contacts.targets[:] = [CT(p_I=np.array([0.98, 0.01, 1.20]), n_I=np.array([-1.0, 0.0, 0.0]),
+                                      uv=np.array([0.5, 0.5]))]
+        contacts._redraw(select_last=True)
+
+    one_point()
+    contacts.update_ghost()
+    assert contacts.ghost._nodes, "the plan for the selected point is drawn"
+
+    # a new surface arrives (on another thread) while the plan is computed
+    def plan_during_new_surface(target, ee):
+        out = real_plan(target, ee)
+        other = threading.Thread(target=contacts.on_new_surface)
+        other.start()
+        _wait(lambda: not contacts.targets, 10.0, "the points to be cleared")
+        planning_done.append(other)
+        return out
+
+    planning_done: list = []
+    monkeypatch.setattr(ghost_mod, "plan", plan_during_new_surface)
+    contacts.update_ghost()
+    planning_done[0].join(10.0)
+    assert not contacts.ghost._nodes and not contacts.ghost_text.content
+
+    # a mission is launched while the plan is computed (busy flips; launch hides the ghost)
+    busy = [False]
+    monkeypatch.setattr(MissionPanel, "busy", property(lambda self: busy[0]))
+
+    def plan_during_launch(target, ee):
+        out = real_plan(target, ee)
+        busy[0] = True
+        other = threading.Thread(target=contacts.hide_ghost)
+        other.start()
+        other.join(0.2)
+        assert other.is_alive(), "hide_ghost waits for the plan in progress"
+        planning_done.append(other)
+        return out
+
+    monkeypatch.setattr(ghost_mod, "plan", real_plan)
+    one_point()
+    contacts.update_ghost()
+    assert contacts.ghost._nodes
+    monkeypatch.setattr(ghost_mod, "plan", plan_during_launch)
+    contacts.update_ghost()
+    planning_done[1].join(10.0)
+    assert not contacts.ghost._nodes and not contacts.ghost_text.content
+    busy[0] = False
+    with contacts._lock:
+        contacts.targets.clear()
+    contacts._redraw()

@@ -178,8 +178,7 @@ class ContactsPanel:
                 had = len(self.targets)
                 self.targets.clear()
             self._redraw()
-            self.ghost.hide()
-            self.ghost_text.content = ""
+            self.hide_ghost()
         perception = self.dash.panels.get("Perception")
         fitted = perception is not None and perception.state.picker is not None
         self.help.content = ("Click the green surface in the scene to add a contact point." if fitted
@@ -222,14 +221,28 @@ class ContactsPanel:
         with self._ghost_lock:
             self._update_ghost()
 
+    def hide_ghost(self) -> None:
+        """Hide the ghost (a mission launched, the surface changed). Waits for a plan in
+        progress, so a plan begun before the change is not drawn after it."""
+        with self._ghost_lock:
+            self.ghost.hide()
+            self.ghost_text.content = ""
+
+    def _ghost_target(self, missions: Any) -> tuple[int | None, Any]:
+        """(index, target) the ghost is for now; target None when none should be drawn."""
+        k = self._selected_index()
+        with self._lock:
+            target = self.targets[k] if k is not None and 0 <= k < len(self.targets) else None
+        if not self.show_ghost.value or (missions is not None and missions.busy):
+            target = None
+        return k, target
+
     def _update_ghost(self) -> None:
         from aersom_twin.dashboard.ghost import plan, tool_length_m
 
         missions = self.dash.panels.get("Mission")
-        k = self._selected_index()
-        with self._lock:
-            target = self.targets[k] if k is not None and 0 <= k < len(self.targets) else None
-        if target is None or not self.show_ghost.value or (missions is not None and missions.busy):
+        k, target = self._ghost_target(missions)
+        if target is None:
             self.ghost.hide()
             self.ghost_text.content = ""
             return
@@ -237,6 +250,13 @@ class ContactsPanel:
         t0 = time.perf_counter()
         sol, p_IE_d = plan(target, ee)
         dt = 1000.0 * (time.perf_counter() - t0)
+        # planning takes a while: a mission may have been launched, or the point cleared or
+        # deselected, meanwhile; then this plan is stale and must not be drawn
+        k_now, target_now = self._ghost_target(missions)
+        if target_now is not target or k_now != k:
+            self.ghost.hide()
+            self.ghost_text.content = ""
+            return
         self.ghost.set_vehicle_meshes(self.dash.scene.parts.get("vehicle", []))
         self.ghost.show(sol, p_IE_d, tool_length_m(ee))
         rpy = np.degrees(sol.rpy_d_rad)

@@ -221,7 +221,7 @@ class MissionPanel:
             self.result_text.content = ""
             contacts = self.dash.panels.get("Contacts")
             if contacts is not None:
-                contacts.ghost.hide()  # the ghost is the plan before launch
+                contacts.hide_ghost()  # the ghost is the plan before launch
             self.dash.notify_all("Mission", f"`{lm.mission.mission}` launched; recording to {recorder.path.name}.",
                                  level="info")
         finally:
