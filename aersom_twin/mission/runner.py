@@ -189,7 +189,6 @@ class MissionRunner:
         self._sink_s = 0.0
         self._prep_s = 0.0
         self._sink_cpu_s = 0.0
-        self._prep_cpu_s = 0.0
         self._pending_dist: list[tuple[str, ExternalForce]] = []
         self.memory: dict = {}
         self._started_sinks: list = []
@@ -330,7 +329,7 @@ class MissionRunner:
             self._wall0 = time.perf_counter()
             self._cpu0 = time.process_time() - c_prep
             self._sink_s = self._prep_s = t_prep  # part of the run's wall time: recording costs it
-            self._sink_cpu_s = self._prep_cpu_s = c_prep
+            self._sink_cpu_s = c_prep
             self.status = "running"
             t0, c0 = time.perf_counter(), time.process_time()
             for s in self.sinks:

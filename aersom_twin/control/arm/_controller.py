@@ -247,6 +247,5 @@ class ArmController:
         # anti-windup: integrate unless saturated with the error pushing further out
         push_out = ((u_raw > self._p_hi) & (e > 0)) | ((u_raw < self._p_lo) & (e < 0))
         self._sum = np.where(push_out, self._sum, self._sum + e)
-        self.last = {"error_mm": e, "k_p": kp, "u_p_kpa": u_p, "u_kpa": u, "actions": list(self._action),
-                     "l_ref_m": np.asarray(l_d_m, float).copy()}
+        self.last = {"error_mm": e, "k_p": kp, "u_p_kpa": u_p, "u_kpa": u, "actions": list(self._action)}
         return u

@@ -106,9 +106,6 @@ class FlightController:
         self._wsq_min = c.vehicle.rotor_speed_min_rad_s**2
         self._wsq_max = c.vehicle.rotor_speed_sq_max
         self._m = float(c.vehicle.total_mass_kg)
-        self._J = np.asarray(c.vehicle.inertia_B_kgm2, dtype=float)
-        self._kp = np.asarray(c.kp_diag, dtype=float)
-        self._kv = np.asarray(c.kv_diag, dtype=float)
         self._kpl = [float(x) for x in c.kp_diag]
         self._kvl = [float(x) for x in c.kv_diag]
         self._Jl = [float(x) for x in c.vehicle.inertia_B_kgm2]
@@ -227,14 +224,12 @@ class FlightController:
             P_rel = [mm * x for x in _r_mul(r, q0, q1, q2)]
         else:
             P_rel = None
-        W_e_hat = self.estimator._update_f(dt, v, r, w, W_c_meas, self._W_m_prev, P_rel)
-        if dynamic:
-            pass
-        elif c.use_coupling_model:
-            z = (0.0, 0.0, 0.0)
-            W_m, _ = _coupling_wrench_f(eta, 0.0, 0.0, z, z, z, g_B, self._mconst)
-        else:
-            W_m = [0.0] * 6
+            if c.use_coupling_model:
+                z = (0.0, 0.0, 0.0)
+                W_m, _ = _coupling_wrench_f(eta, 0.0, 0.0, z, z, z, g_B, self._mconst)
+            else:
+                W_m = [0.0] * 6
+        W_e_hat = self.estimator._update_f(dt, v, r, w, W_c_meas, self._W_m_prev, P_rel)  # last tick's W_m
 
         # feedback linearization, Eq.FlightControl.3 (C t_b + m v_b' = m a_B for the linear part)
         Jw0, Jw1, Jw2 = J[0] * w0, J[1] * w1, J[2] * w2
@@ -277,7 +272,7 @@ class FlightController:
             wrench_alloc_B=W_alloc,
             wrench_m_B=np.array(W_m),
             wrench_e_hat_B=np.array(W_e_hat),
-            force_e_hat_I=np.array(self.estimator._F_I),
+            force_e_hat_I=self.estimator.force_I,
             rotor_speed_cmd_rad_s=omega_cmd,
             eta_accel_rad_s2=self._eta_accel,
             saturated=saturated,

@@ -39,11 +39,7 @@ class WrenchEstimator:
     def __init__(self, config: WrenchEstimatorConfig | None = None) -> None:
         self.config = config if config is not None else WrenchEstimatorConfig()
         c = self.config
-        self._ke_f = np.asarray(c.ke_diag[:3], dtype=float)
-        self._ke_t = np.asarray(c.ke_diag[3:], dtype=float)
         self._m = float(c.mass_kg)
-        self._J = np.asarray(c.inertia_B_kgm2, dtype=float)
-        self._weight_I = np.array([0.0, 0.0, self._m * GRAVITY_M_S2])
         self._weight_z = self._m * GRAVITY_M_S2
         self._ke_fl = [float(x) for x in c.ke_diag[:3]]
         self._ke_tl = [float(x) for x in c.ke_diag[3:]]
