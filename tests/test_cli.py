@@ -75,3 +75,70 @@ def test_a_bug_inside_an_experiment_keeps_its_traceback(monkeypatch):
     with pytest.raises(ValueError, match="broadcast"):
         cli.main(["experiment", "workspace"])
     assert issubclass(ExperimentInputError, ValueError)
+
+
+def _no_pool(*a, **k):
+    raise AssertionError("a run started before the bad setting was reported")
+
+
+def test_unknown_paper_names_and_malformed_reports_are_one_line_before_any_run(tmp_path, monkeypatch, capsys):
+    from aersom_twin import cli
+    from aersom_twin.experiments import paper
+
+    monkeypatch.setattr(paper, "ProcessPoolExecutor", _no_pool)
+    for var in ("AERSOM_PAPER_ONLY", "AERSOM_PAPER_VARIANTS", "AERSOM_PAPER_FROM", "AERSOM_PAPER_SEEDS"):
+        monkeypatch.delenv(var, raising=False)
+    good = {"experiment": "paper", "seeds": [0], "rows": [], "missions": {}, "bench": {}}
+    reports = {"list.json": [good], "norows.json": {**good, "rows": [{"quantity": "length", "agrees": True}]},
+               "missions.json": {**good, "missions": {"peg_in_hole": {"success": True}}},
+               "inner.json": {**good, "missions": {"peg_in_hole": [7]}}}
+    for name, rep in reports.items():
+        (tmp_path / name).write_text(json.dumps(rep))
+    cases = [({"AERSOM_PAPER_ONLY": "workspace, bogus"}, "AERSOM_PAPER_ONLY: unknown name(s) 'bogus'; allowed: workspace, "),
+             ({"AERSOM_PAPER_ONLY": " , "}, "AERSOM_PAPER_ONLY: no name in"),
+             ({"AERSOM_PAPER_VARIANTS": "bogus"}, "AERSOM_PAPER_VARIANTS: unknown name(s) 'bogus'; allowed: line_grasp, "),
+             ({"AERSOM_PAPER_FROM": str(tmp_path / "list.json")}, "report (got a JSON list)"),
+             ({"AERSOM_PAPER_FROM": str(tmp_path / "norows.json")}, "'rows' must be a list of objects with the keys experiment"),
+             ({"AERSOM_PAPER_FROM": str(tmp_path / "missions.json")}, "'missions'['peg_in_hole'] must be a list of 1"),
+             ({"AERSOM_PAPER_FROM": str(tmp_path / "inner.json")}, "'missions'['peg_in_hole'] must be a list of 1")]
+    for env, words in cases:
+        with monkeypatch.context() as m:
+            m.setenv("AERSOM_PAPER_SEEDS", "1")
+            for k, v in env.items():
+                m.setenv(k, v)
+            assert cli.main(["experiment", "paper", "--json"]) == 1, env
+            out = capsys.readouterr()
+            assert out.out == "" and out.err.count("\n") == 1 and words in out.err, (env, out.err)
+            assert out.err.startswith("aersom-twin: experiment paper: ")
+            if "FROM" in str(env):
+                assert f"AERSOM_PAPER_FROM: {env['AERSOM_PAPER_FROM']}: " in out.err
+    assert not paper.passed({"rows": []})  # nothing compared is not a pass ("0/0 rows agree")
+
+
+def test_paper_variants_are_stripped(monkeypatch):
+    from aersom_twin.experiments import paper
+
+    submitted = []
+
+    class Pool:
+        def __init__(self, max_workers):
+            pass
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def submit(self, fn, name, seed):
+            submitted.append((name, seed))
+            return type("F", (), {"result": lambda self: (name, seed, {"status": "completed", "reason": ""})})()
+
+    monkeypatch.setattr(paper, "ProcessPoolExecutor", Pool)
+    monkeypatch.delenv("AERSOM_PAPER_FROM", raising=False)
+    monkeypatch.setenv("AERSOM_PAPER_SEEDS", "1")
+    monkeypatch.setenv("AERSOM_PAPER_ONLY", " missions ")
+    monkeypatch.setenv("AERSOM_PAPER_VARIANTS", "blade_contact, peg_in_hole ")
+    rep = paper.run(seed=0)
+    assert submitted == [("blade_contact", 0), ("peg_in_hole", 0)]
+    assert set(rep["missions"]) == {"blade_contact", "peg_in_hole"} and rep["rows"]

@@ -14,8 +14,9 @@ quantitative or qualitative result of the paper::
 ``agrees`` is the comparison stated in each row's quantity (the paper's tolerance where the issue
 gives one; "same order" = within a factor of 2 for Table_Exp1 entries). Env ``AERSOM_PAPER_ONLY``
 (comma list of bench names and/or ``missions``) and ``AERSOM_PAPER_VARIANTS`` (mission variants)
-restrict what runs; ``AERSOM_PAPER_FROM`` (comma list of earlier ``--json`` reports) reuses their
-results (split a long run over several processes, then merge).
+restrict what runs (an unknown name is an error, raised before anything runs); ``AERSOM_PAPER_FROM``
+(comma list of earlier ``--json`` reports, their shape checked first) reuses their results (split a
+long run over several processes, then merge). A report without rows has not passed.
 
 Imports experiments, mission (runner, format) and numpy; the missions run without recording.
 """
@@ -309,36 +310,78 @@ def _env_int(name: str, default: int, minimum: int) -> int:
     return value
 
 
+def _names(var: str, allowed: list[str]) -> list[str] | None:
+    """The comma list in env ``var`` (None when unset or empty); an unknown or no name is an error."""
+    raw = os.environ.get(var)
+    if not raw:
+        return None
+    want = [x.strip() for x in raw.split(",") if x.strip()]
+    bad = [x for x in want if x not in allowed]
+    if bad or not want:
+        what = f"unknown name(s) {', '.join(map(repr, bad))}" if bad else f"no name in {raw!r}"
+        raise ExperimentInputError(f"environment variable {var}: {what}; allowed: {', '.join(allowed)}")
+    return want
+
+
 def _selected() -> tuple[list[str], bool]:
     from aersom_twin import experiments
 
-    only = os.environ.get("AERSOM_PAPER_ONLY")
     names = [n for n in experiments.EXPERIMENTS if n != "paper"]
-    if not only:
+    want = _names("AERSOM_PAPER_ONLY", names + ["missions"])
+    if want is None:
         return names, True
-    want = {s.strip() for s in only.split(",") if s.strip()}
     return [n for n in names if n in want], "missions" in want
+
+
+_ROW_KEYS = ("experiment", "quantity", "unit", "paper", "twin", "agrees")
+
+
+def _report(f: str, seeds: list[int]) -> tuple[dict, set]:
+    """The ``--json`` report in file ``f``, its shape checked (an ExperimentInputError naming the file),
+    and the experiments of the rows its missions give (recomputed on merging)."""
+    import json
+
+    def bad(what: str) -> ExperimentInputError:
+        return ExperimentInputError(f"AERSOM_PAPER_FROM: {f}: {what}")
+
+    try:
+        rep = json.loads(Path(f).read_text())
+    except (OSError, ValueError) as exc:
+        raise ExperimentInputError(f"AERSOM_PAPER_FROM: cannot read the report {f}: {exc}") from None
+    if not isinstance(rep, dict) or rep.get("experiment") != "paper":
+        got = f"a JSON {type(rep).__name__}" if not isinstance(rep, dict) else f"experiment {rep.get('experiment')!r}"
+        raise bad(f"not an 'aersom-twin experiment paper --json' report (got {got})")
+    if rep.get("seeds") != seeds:
+        raise bad(f"seeds {rep.get('seeds')} differ from {seeds} (give --seed and AERSOM_PAPER_SEEDS as for that report)")
+    missions = rep.get("missions", {})
+    if not isinstance(missions, dict):
+        raise bad(f"'missions' must be an object of variant: [per-seed summary, ...], got a {type(missions).__name__}")
+    for v, runs in missions.items():
+        if not isinstance(runs, list) or len(runs) != len(seeds) or not all(isinstance(r, dict) for r in runs):
+            raise bad(f"'missions'[{v!r}] must be a list of {len(seeds)} per-seed summaries (objects)")
+    if not isinstance(rep.get("bench", {}), dict):
+        raise bad("'bench' must be an object of experiment name: result")
+    rows = rep.get("rows", [])
+    if not isinstance(rows, list) or not all(isinstance(r, dict) and all(k in r for k in _ROW_KEYS)
+                                             and isinstance(r["experiment"], str) and isinstance(r["agrees"], bool)
+                                             for r in rows):
+        raise bad(f"'rows' must be a list of objects with the keys {', '.join(_ROW_KEYS)} (experiment a string, "
+                  "agrees true/false)")
+    try:
+        mission_exps = {r["experiment"] for r in mission_rows(missions)}
+    except (AttributeError, KeyError, TypeError, IndexError, ValueError) as exc:
+        raise bad(f"'missions' holds summaries this version cannot read ({type(exc).__name__}: {exc})") from None
+    return rep, mission_exps
 
 
 def _previous(seeds: list[int]) -> tuple[dict, list[dict], set]:
     """Mission summaries and bench rows of earlier reports named in env ``AERSOM_PAPER_FROM``
     (comma list of JSON files written by ``--json``; same seeds), reused instead of rerun."""
-    import json
-
     missions, rows, benches = {}, [], set()
     for f in filter(None, (x.strip() for x in os.environ.get("AERSOM_PAPER_FROM", "").split(","))):
-        try:
-            rep = json.loads(Path(f).read_text())
-        except (OSError, ValueError) as exc:
-            raise ExperimentInputError(f"AERSOM_PAPER_FROM: cannot read the report {f}: {exc}") from None
-        if rep.get("seeds") != seeds:
-            raise ExperimentInputError(f"{f}: seeds {rep.get('seeds')} differ from {seeds}")
-        for v, runs in rep.get("missions", {}).items():
-            if runs and all(r is not None for r in runs):
-                missions[v] = runs
-        for name in rep.get("bench", {}):
-            benches.add(name)
-        mission_exps = {r["experiment"] for r in mission_rows(rep.get("missions", {}))}
+        rep, mission_exps = _report(f, seeds)
+        missions.update(rep.get("missions", {}))
+        benches.update(rep.get("bench", {}))
         rows += [r for r in rep.get("rows", []) if r["experiment"] not in mission_exps]
     return missions, rows, benches
 
@@ -347,10 +390,9 @@ def run(seed: int = 0) -> dict:
     n_seeds = _env_int("AERSOM_PAPER_SEEDS", N_SEEDS, 1)
     seeds = list(range(seed, seed + n_seeds))
     names, with_missions = _selected()
+    only_variants = _names("AERSOM_PAPER_VARIANTS", list(VARIANTS))
     prev_missions, prev_rows, prev_bench = _previous(seeds)
-    variants = [v for v in VARIANTS if v not in prev_missions]
-    if os.environ.get("AERSOM_PAPER_VARIANTS"):
-        variants = [v for v in variants if v in os.environ["AERSOM_PAPER_VARIANTS"].split(",")]
+    variants = [v for v in VARIANTS if v not in prev_missions and (only_variants is None or v in only_variants)]
     names = [n for n in names if n not in prev_bench]
     jobs = [("mission", v, s) for v in variants for s in seeds] if with_missions else []
     jobs = [("bench", n, seed) for n in names] + jobs
@@ -378,7 +420,8 @@ def run(seed: int = 0) -> dict:
 
 
 def passed(report: dict) -> bool:
-    return all(r["agrees"] for r in report["rows"])
+    """Every row agrees, and there is at least one (a run that compared nothing has not passed)."""
+    return bool(report["rows"]) and all(r["agrees"] for r in report["rows"])
 
 
 def render(report: dict) -> str:
