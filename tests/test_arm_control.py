@@ -238,6 +238,7 @@ def test_controller_holds_its_command_while_jammed():
 
 def test_trained_agent_is_handed_on_at_the_operating_epsilon(monkeypatch):
     from aersom_twin.experiments import arm_ablation as A
+    from aersom_twin.params import ARM_CONTROL
 
     class BenchPlant:  # the synthetic plant above behind the twin calls train_agent makes
         def __init__(self):
@@ -250,13 +251,20 @@ def test_trained_agent_is_handed_on_at_the_operating_epsilon(monkeypatch):
         def set_arm_target(self, p):
             self.target = p
 
-        def step(self, t_s):
-            for _ in range(int(round(t_s * 20))):
+        def step(self, t_s):  # one controller period per arm-control tick (Plant.step's dt 0.05 s)
+            for _ in range(int(round(t_s * ARM_CONTROL.rate_hz))):
                 self.l = self.plant.step(self.arm.update(sensors(self.l), self.target))
 
     monkeypatch.setattr(A, "make_bench_twin", lambda seed, *a: BenchPlant())
     monkeypatch.setattr(A, "TRAIN_TARGETS", 2)
-    agent = A.train_agent([identified()] * 3, seed=0)
+    models = [identified()] * 3
+    agent = A.train_agent(models, seed=0)
     assert agent.config.epsilon == SarsaConfig().epsilon != A.TRAIN_EPSILON
+    assert agent.config == A.controller_config("rl_adaptive").sarsa  # the operating Sarsa settings, whole
+    assert agent.config != A.controller_config("rl_adaptive", epsilon=A.TRAIN_EPSILON).sarsa
     assert agent.n_updates > 0
+    # one Sarsa update per chamber per control tick once that chamber has a previous (state, action):
+    # the whole schedule (TRAIN_TARGETS segments of TRAIN_SEGMENT_S at the arm-control rate) but its first tick
+    ticks = A.TRAIN_TARGETS * int(round(A.TRAIN_SEGMENT_S * ARM_CONTROL.rate_hz))
+    assert agent.n_updates == len(models) * (ticks - 1)
     assert not np.array_equal(agent.V, np.array(SarsaConfig().prior))
