@@ -147,16 +147,26 @@ def test_one_mission_at_a_time_recorded_and_replayable(dash):
     missions.select.value = "a_short.yaml"
     missions.launch_selected()
     assert missions.busy
+    # pause at once, while the mission surely runs (its 0.6 s hover has barely begun): pause
+    # freezes the mission's world; resume continues it without catching up the paused time
+    missions.toggle_pause()
+    assert missions.runner.status == "paused", missions.runner.status
+    with dash.control:
+        t_paused, twin_paused = missions.runner.t_s, dash.live.twin.time_s
+    time.sleep(0.5)
+    with dash.control:
+        assert missions.runner.t_s == t_paused and missions.runner.status == "paused"
+        assert dash.live.twin.time_s == twin_paused
+        # the last paused tick re-synced the real-time clock at its snapshot (no tick runs under the lock)
+        w_resume = min(dash.live.snapshot.wall_s, time.perf_counter())
+        missions.toggle_pause()
+    assert missions.runner.status == "running"
+    time.sleep(0.3)
+    advanced, wall = missions.runner.t_s - t_paused, time.perf_counter() - w_resume
+    assert advanced < wall + 0.05, f"{advanced:.3f} s of sim in {wall:.3f} s: the 0.5 s pause was caught up"
     with pytest.raises(UserError, match="still running"):
         missions.launch_selected()
     assert dash.live.driver.name.startswith("mission") or missions.runner.finished
-    # pause freezes the mission's world; resume continues it
-    missions.toggle_pause()
-    t_paused = missions.runner.t_s
-    time.sleep(0.5)
-    assert missions.runner.t_s == t_paused and missions.runner.status == "paused"
-    missions.toggle_pause()
-    assert missions.runner.status == "running"
     # last_result is set by the sim thread once the runner has finished (and its recording closed)
     _wait(lambda: missions.last_result is not None, 30.0, "the mission to end")
     res = missions.last_result
