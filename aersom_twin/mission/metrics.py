@@ -127,10 +127,16 @@ def arm_target_phases(mission: F.Mission, events: list[dict], t: np.ndarray, e: 
 def compute_metrics(mission: F.Mission, rows: dict[str, list[dict]]) -> dict:
     """Every metric the mission names, from its rows (``/state``, ``/command``, ``/arm``, ``/events``)."""
     out: dict = {}
+    cache: list = []
+
+    def errors() -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # once per call, however many metrics use them
+        if not cache:
+            cache.append(pose_errors(rows.get("/state", []), rows.get("/command", [])))
+        return cache[0]
+
     for met in mission.metrics:
         if isinstance(met, F.PoseErrorTable):
-            t, e_p, e_rpy = pose_errors(rows.get("/state", []), rows.get("/command", []))
-            out["pose_error_table"] = pose_error_table(t, e_p, e_rpy, met.intervals)
+            out["pose_error_table"] = pose_error_table(*errors(), met.intervals)
         elif isinstance(met, F.ArmTipError):
             t, e = arm_tip_errors(rows.get("/arm", []))
             out["arm_tip_error"] = error_table(t, e, met.intervals, ("e_x_mm", "e_y_mm", "e_z_mm", "e_norm_mm"))
@@ -138,7 +144,7 @@ def compute_metrics(mission: F.Mission, rows: dict[str, list[dict]]) -> dict:
         else:
             from aersom_twin.mission.tasks import compute_task_metric
 
-            key, value = compute_task_metric(met, mission, rows)
+            key, value = compute_task_metric(met, mission, rows, errors)
             out[key] = value
     phases = [r for r in rows.get("/events", []) if r["kind"] == "phase_end"]
     out["phases_completed"] = sum(1 for r in phases if r["detail"] == "ok")

@@ -273,12 +273,12 @@ def _quantiles(x) -> dict:
             "quantiles": dict(zip(("min", "q05", "q25", "median", "q75", "q95", "max"), (float(v) for v in q)))}
 
 
-def line_response(met: LineResponse, mission, rows: dict) -> dict:
+def line_response(met: LineResponse, mission, rows: dict, errors=None) -> dict:
     import numpy as np
 
     from aersom_twin.mission.metrics import pose_errors
 
-    t, e_p, e_rpy = pose_errors(rows.get("/state", []), rows.get("/command", []))
+    t, e_p, e_rpy = errors() if errors else pose_errors(rows.get("/state", []), rows.get("/command", []))
     prefix = {"pushes": "line push", "servo_pulls": "line servo pull", "vertical_pulls": "line vertical pull",
               "all": "line"}[met.events]
     events = [e for e in rows.get("/events", []) if e["kind"] == "disturbance" and e["detail"].startswith(prefix)]
@@ -340,7 +340,7 @@ def _phase_windows(mission, rows, types: tuple[str, ...]) -> list[tuple[int, flo
     return sorted(out, key=lambda w: w[1])
 
 
-def blade_contact(met: BladeContact, mission, rows: dict) -> dict:
+def blade_contact(met: BladeContact, mission, rows: dict, errors=None) -> dict:
     import numpy as np
 
     from aersom_twin.geometry import matrix_from_quat
@@ -348,7 +348,7 @@ def blade_contact(met: BladeContact, mission, rows: dict) -> dict:
 
     st = rows.get("/state", [])
     ts = np.array([r["t_s"] for r in st])
-    t, e_p, _ = pose_errors(st, rows.get("/command", []))
+    t, e_p, _ = errors() if errors else pose_errors(st, rows.get("/command", []))
     trials, normal = [], None
     holds = _phase_windows(mission, rows, ("approach", "hold_contact"))
     approach_of: dict[int, int] = {}
@@ -429,11 +429,12 @@ def peg_in_hole(met: PegInHole, mission, rows: dict) -> dict:
             "success": ok}
 
 
-def compute_task_metric(met, mission, rows: dict) -> tuple[str, dict]:
+def compute_task_metric(met, mission, rows: dict, errors=None) -> tuple[str, dict]:
+    """``errors()``: the rows' (t, e_p, e_rpy) of ``metrics.pose_errors`` (computed once by the caller)."""
     if isinstance(met, LineResponse):
-        return f"line_response_{met.name}", line_response(met, mission, rows)
+        return f"line_response_{met.name}", line_response(met, mission, rows, errors)
     if isinstance(met, BladeContact):
-        return "blade_contact", blade_contact(met, mission, rows)
+        return "blade_contact", blade_contact(met, mission, rows, errors)
     return "peg_in_hole", peg_in_hole(met, mission, rows)
 
 
