@@ -147,3 +147,45 @@ def test_cli_validate_and_schema():
     assert r.returncode == 0 and json.loads(r.stdout)["valid"] is True
     r = cli("run", "/nonexistent/m.yaml")
     assert r.returncode == 1 and "cannot read the mission file" in r.stderr and "Traceback" not in r.stderr
+
+
+LINE = "  task: {kind: transmission_line, start_m: [0.0, -1.2, 0.72], end_m: [0.0, 1.2, 0.72]}\n"
+LINE_GRASP = "mission: ok\nrobot: {end_effector: gripper}\nscene:\n" + LINE + "phases:\n  - {type: hover, duration_s: 1.0}\n"
+# (name, YAML, substrings the message must contain): mistakes only the loader's cross-checks can see
+INCONSISTENT = [
+    ("two metrics with the same name", LINE_GRASP + "metrics:\n"
+     "  - {kind: line_response, name: pushes, window_s: [1.0, 5.0]}\n"
+     "  - {kind: line_response, name: pushes, window_s: [5.0, 9.0]}\n",
+     ["metrics[1].name", "'pushes' is used twice", "metrics[0]", "line_response_pushes"]),
+    ("two metrics of one kind", GOOD + "metrics:\n  - {kind: pose_error_table, intervals: [{name: a, start_s: 0, end_s: 1}]}\n"
+     "  - {kind: pose_error_table, intervals: [{name: b, start_s: 0, end_s: 2}]}\n",
+     ["metrics[1].kind", "'pose_error_table' is given twice"]),
+    ("line response window backwards", LINE_GRASP + "metrics:\n  - {kind: line_response, name: p, window_s: [30.0, 11.0]}\n",
+     ["metrics[0].window_s", "[30, 11]", "end > start"]),
+    ("line response window empty", LINE_GRASP + "metrics:\n  - {kind: line_response, name: p, window_s: [5.0, 5.0]}\n",
+     ["metrics[0].window_s", "end > start"]),
+    ("line disturbance without a line", GOOD + "disturbances:\n"
+     "  - {kind: line_pushes, times_s: [1.0], point_m: [0.0, 0.3, 0.7]}\n"
+     "  - {kind: line_servo_pulls, start_s: 1.0, point_m: [0.0, 0.3, 0.7]}\n"
+     "  - {kind: line_vertical_pulls, start_s: 1.0, point_m: [0.0, 0.3, 0.7]}\n",
+     ["disturbances[0].kind", "disturbances[1].kind", "disturbances[2].kind", "'line_vertical_pulls' needs scene.task kind 'transmission_line'"]),
+    ("line of no length", "mission: ok\nscene:\n  task: {kind: transmission_line, start_m: [0, 1, 1], end_m: [0, 1, 1]}\n"
+     "phases:\n  - {type: hover, duration_s: 1.0}\n", ["scene.task.end_m", "must differ from start_m"]),
+    ("peg hole without the bolt installer", "mission: ok\nrobot: {end_effector: gripper}\n"
+     "scene:\n  task: {kind: peg_hole, position_m: [0.0, 0.0, 0.6]}\nphases:\n  - {type: hover, duration_s: 1.0}\n",
+     ["scene.task.kind", "'peg_hole' needs robot.end_effector 'bolt_installer'", "'gripper'"]),
+]
+
+
+@pytest.mark.parametrize("name,text,needles", INCONSISTENT, ids=[m[0] for m in INCONSISTENT])
+def test_inconsistent_mission_is_rejected_naming_the_key(tmp_path, no_simulation, name, text, needles):
+    test_malformed_mission_is_rejected_naming_the_key(tmp_path, no_simulation, name, text, needles)
+
+
+def test_consistent_line_and_peg_missions_still_load(tmp_path):
+    p = tmp_path / "ok.yaml"
+    p.write_text(LINE_GRASP + "disturbances:\n  - {kind: line_pushes, times_s: [1.0], point_m: [0.0, 0.3, 0.7]}\n"
+                 "metrics:\n  - {kind: line_response, name: a, window_s: [1.0, 5.0]}\n"
+                 "  - {kind: line_response, name: b, window_s: [1.0, 5.0]}\n"
+                 "  - {kind: pose_error_table, intervals: [{name: all, start_s: 0, end_s: 1}]}\n")
+    assert len(load_mission(p).mission.metrics) == 3

@@ -15,8 +15,8 @@ from typing import Literal, Union
 import numpy as np
 
 from aersom_twin.mission._spec import MissionError, json_schema, parse, spec
-from aersom_twin.mission.tasks import (BladeContact, LinePushes, LineResponse, LineServoPulls, LineVerticalPulls,
-                                       PegInHole, Task)
+from aersom_twin.mission.tasks import (LINE_DISTURBANCES, BladeContact, LinePushes, LineResponse, LineServoPulls,
+                                       LineTask, LineVerticalPulls, PegHoleTask, PegInHole, Task)
 from aersom_twin.params import END_EFFECTOR, MANIPULATOR, SOFT_ARM, VEHICLE
 
 ETA_LIMIT_DEG = MANIPULATOR.angle_limit_deg
@@ -486,6 +486,14 @@ def _semantic_errors(m: Mission, file: str, base_dir: Path) -> list[str]:
                     errs.append(f"{file}: {p}.{key}: [{a:g}, {b:g}] must be [min, max] with min <= max")
             if d.window_s[1] - d.window_s[0] < d.duration_s[1]:
                 errs.append(f"{file}: {p}.window_s: window shorter than the longest pull ({d.duration_s[1]:g} s)")
+        if isinstance(d, LINE_DISTURBANCES) and not isinstance(m.scene.task, LineTask):
+            errs.append(f"{file}: {p}.kind: {d.kind!r} needs scene.task kind 'transmission_line' (it acts on the line)")
+    task = m.scene.task
+    if isinstance(task, LineTask) and np.linalg.norm(np.subtract(task.end_m, task.start_m)) < 1e-6:
+        errs.append(f"{file}: scene.task.end_m: {list(task.end_m)} must differ from start_m (the line has no length)")
+    if isinstance(task, PegHoleTask) and m.robot.end_effector != "bolt_installer":
+        errs.append(f"{file}: scene.task.kind: 'peg_hole' needs robot.end_effector 'bolt_installer' (the bolt rides "
+                    f"in it), got {m.robot.end_effector!r}")
     for key in ("cloud", "surface"):
         rel = getattr(m.scene, key)
         if rel is not None and not (base_dir / rel).is_file():
@@ -494,10 +502,20 @@ def _semantic_errors(m: Mission, file: str, base_dir: Path) -> list[str]:
     for i, o in enumerate(m.scene.objects):
         if names.index(o.name) != i:
             errs.append(f"{file}: scene.objects[{i}].name: {o.name!r} is used twice")
+    reported: dict[str, int] = {}  # metric key in the results -> index of the metric reporting it
     for j, met in enumerate(m.metrics):
         for k, iv in enumerate(getattr(met, "intervals", ())):
             if iv.end_s <= iv.start_s:
                 errs.append(f"{file}: metrics[{j}].intervals[{k}].end_s: {iv.end_s:g} must be > start_s {iv.start_s:g}")
+        if isinstance(met, LineResponse) and met.window_s[1] <= met.window_s[0]:
+            errs.append(f"{file}: metrics[{j}].window_s: [{met.window_s[0]:g}, {met.window_s[1]:g}] must be "
+                        "[start, end] with end > start")
+        key = f"line_response_{met.name}" if isinstance(met, LineResponse) else met.kind
+        if key in reported:  # the results are keyed by it: the second would overwrite the first
+            what = f"name: {met.name!r} is used twice" if isinstance(met, LineResponse) else f"kind: {met.kind!r} is given twice"
+            errs.append(f"{file}: metrics[{j}].{what} (also metrics[{reported[key]}]; both would report as {key!r}, "
+                        "the second overwriting the first)")
+        reported.setdefault(key, j)
     return errs
 
 
