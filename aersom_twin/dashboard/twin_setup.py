@@ -71,8 +71,13 @@ class LiveSetup:
     def blade_stl(self) -> Path | None:
         """The shipped blade STL (perception assets, the same mesh as the live scene's) if the
         default scene is loaded, for the ``scene.task`` of contact missions."""
-        stl = Path(__file__).resolve().parents[2] / "web_assets" / "blade.stl"
-        return stl if self.default_scene and stl.exists() else None
+        if not self.default_scene:
+            return None
+        # perception's own path of the asset (not in its public API, so not via _perception.get);
+        # imported here, when a contact mission is saved, like the rest of perception
+        from aersom_twin.perception._assets import BLADE_STL
+
+        return BLADE_STL if BLADE_STL.exists() else None
 
     def scene_mesh_I(self) -> tuple[np.ndarray, np.ndarray] | None:
         """The task objects as one mesh in I (what the synthetic camera sees), or None."""

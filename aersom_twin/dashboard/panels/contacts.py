@@ -360,7 +360,7 @@ class ContactsPanel:
 
     # ---- mission ----------------------------------------------------------------------------
     def save_mission(self) -> Path:
-        """Write the contact mission (with the filtered cloud and the fitted surface beside it)."""
+        """Write the contact mission YAML (with the filtered cloud beside it as PLY, when one is loaded)."""
         from aersom_twin.dashboard.app import UserError
         from aersom_twin.mission import MissionError, load_mission_text
 
