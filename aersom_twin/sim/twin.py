@@ -44,8 +44,9 @@ ENCODER_TICKS_PER_REV = 4096  # Dynamixel XH540 absolute encoder
 
 
 def _quat_mat(q: np.ndarray) -> np.ndarray:
-    """``geometry.matrix_from_quat`` of the free joint's (4,) quaternion by the compiled formula
-    the motion capture uses (a third of the cost); a broken one raises with the message."""
+    """The rotation of the free joint's (4,) quaternion by the compiled formula the motion capture
+    uses (a third of ``geometry.matrix_from_quat``'s cost; the two agree to the last bit or so, not
+    bit for bit); a broken quaternion raises with matrix_from_quat's message."""
     w, x, y, z = q.tolist()
     n = math.sqrt(w * w + x * x + y * y + z * z)
     if not (n >= 1e-12 and math.isfinite(n)):
@@ -555,18 +556,16 @@ class Twin:
         done = 0
         skip_pneu = False
         while True:
-            k, t_end, code = self._run_kernel(n_max - done, skip_pneu, t)
-            if code == _k.JAM_SWITCH:  # this step's pneumatics are done: switch the layer, finish the step
-                done += k
-                t = t_end
-                if self.layer.jammed:
-                    self.layer.set_jammed(False, self._qpos)
-                else:
-                    self.layer.set_jammed(True, self._qpos, d.qfrc_bias)
-                skip_pneu = True
-                continue
+            k, t, code = self._run_kernel(n_max - done, skip_pneu, t)
             done += k
-            break
+            if code != _k.JAM_SWITCH:
+                break
+            # this step's pneumatics are done: switch the layer, then finish the step
+            if self.layer.jammed:
+                self.layer.set_jammed(False, self._qpos)
+            else:
+                self.layer.set_jammed(True, self._qpos, d.qfrc_bias)
+            skip_pneu = True
         if self._mc_i[_k.MI_PULLED] < self._mc_i[_k.MI_COUNT]:
             self._pull_mocap()
         self._nstep += done
