@@ -142,3 +142,16 @@ def test_paper_variants_are_stripped(monkeypatch):
     rep = paper.run(seed=0)
     assert submitted == [("blade_contact", 0), ("peg_in_hole", 0)]
     assert set(rep["missions"]) == {"blade_contact", "peg_in_hole"} and rep["rows"]
+
+
+def test_run_with_out_not_a_folder_is_one_line_before_the_run(tmp_path):
+    from pathlib import Path
+
+    mission = str(Path(__file__).resolve().parents[1] / "missions" / "hover_smoke.yaml")
+    f = tmp_path / "a_file"
+    f.write_text("keep me\n")
+    for out, words in ((f, "is not a folder (it is a file)"), (f / "sub", "is not a folder (a path above it is a file)")):
+        r = run_cli("run", mission, "--out", str(out), "--no-progress")
+        assert r.returncode == 1 and "Traceback" not in r.stderr and "internal error" not in r.stderr, r.stderr
+        assert r.stderr.strip() == f"aersom-twin: --out {out}: {words}"
+    assert f.read_text() == "keep me\n"

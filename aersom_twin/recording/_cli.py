@@ -19,6 +19,22 @@ def _bar(runner) -> None:
     sys.stderr.flush()
 
 
+def _out_problem(out: str) -> str | None:
+    """Why the recording folder ``out`` cannot be used (None: it is a writable folder, made if absent)."""
+    import os
+    from pathlib import Path
+
+    try:
+        Path(out).mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        return "is not a folder (it is a file)" if Path(out).exists() else "is not a folder (a path above it is a file)"
+    except OSError as exc:
+        return f"cannot create the folder ({exc.strerror or type(exc).__name__})"
+    if not os.access(out, os.W_OK | os.X_OK):
+        return "cannot write in this folder (permission denied)"
+    return None
+
+
 def _run(args: argparse.Namespace) -> int:
     from aersom_twin.cli import fail, print_json
     from aersom_twin.mission import MissionError, load_mission
@@ -31,6 +47,9 @@ def _run(args: argparse.Namespace) -> int:
         for line in exc.errors[:-1]:
             sys.stderr.write(f"aersom-twin: {line}\n")
         return fail(exc.errors[-1])
+    bad_out = _out_problem(args.out)
+    if bad_out:
+        return fail(f"--out {args.out}: {bad_out}")
     runner = MissionRunner(lm, seed=args.seed, sinks=(McapRecorder(args.out),), realtime=args.realtime)
 
     def on_signal(signum, frame):  # stop at the next tick; the recorder then finishes the file
