@@ -39,7 +39,7 @@ def realtime_factors(mission: str | Path = ROBUST_FLIGHT, repeats: int = 1, seed
                     best[rec] = res
                 if rec:
                     size = Path(res.recording).stat().st_size
-                    if len(signatures) < 2:
+                    if repeats >= 2 and len(signatures) < 2:  # decoded only when two can be compared
                         signatures.append(normalized_messages(Recording.open(res.recording)))
     a, b = best[False], best[True]
     return {
