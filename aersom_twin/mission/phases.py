@@ -15,6 +15,8 @@ from aersom_twin.geometry import rot_z, rpy_from_matrix
 from aersom_twin.interfaces import FlightReference, Sensors, TwinState
 from aersom_twin.mission import format as F
 
+_APPROACH_DEFAULT_SPEED_M_S = F.Approach.__dataclass_fields__["speed_m_s"].default
+
 OK = "ok"
 
 
@@ -339,7 +341,9 @@ class HoldContact(_EndEffectorMotion):
         ref_E = np.asarray(ref.p_IB_d, float) + self.r
         tool_E = ctx.state.p_IE.copy()
         self.p0_E = ref_E if float(np.dot(ref_E - tool_E, n)) <= 0.0 else tool_E
-        self.speed = ctx.memory.get("approach_speed_m_s", math.inf)
+        # validation puts an approach before every hold_contact; its speed, else the approach default
+        # (an infinite fallback made the ramp nan at the first tick, i.e. the step it avoids)
+        self.speed = ctx.memory.get("approach_speed_m_s", _APPROACH_DEFAULT_SPEED_M_S)
 
     def tick(self, ctx):
         p, n = self._target(ctx)
