@@ -23,6 +23,7 @@ Imports experiments, mission (runner, format) and numpy; the missions run withou
 
 from __future__ import annotations
 
+import inspect
 import math
 import os
 import sys
@@ -56,7 +57,10 @@ def _bench(name: str, seed: int) -> tuple[str, dict]:
 
     try:
         mod = experiments.load(name)
-        rep = mod.run(seed=seed)
+        # already in one of paper's workers: an experiment that can fly in parallel (robust-flight's
+        # ablations) runs here, one flight after the other, not in a pool of its own on busy cores
+        kw = {"workers": 1} if "workers" in inspect.signature(mod.run).parameters else {}
+        rep = mod.run(seed=seed, **kw)
         ok = getattr(mod, "passed", lambda r: True)(rep)
         return name, {"report": rep, "passed": bool(ok)}
     except Exception as exc:  # noqa: BLE001 - one broken experiment must not hide the others
