@@ -326,6 +326,24 @@ def test_coupling_wrench_is_the_manipulators_reaction():
     np.testing.assert_allclose(W[3:], tau_ref, atol=2e-4 * max(1.0, np.abs(tau_ref).max()))
 
 
+def test_controllers_float_coupling_wrench_is_the_checked_one():
+    """The 200 Hz loop's plain-float W_m and CoM (``_coupling_wrench_f``) equal
+    ``manipulator_kinematics`` + ``coupling_wrench_B`` (checked above against Newton-Euler)."""
+    from aersom_twin.control.flight._coupling import _coupling_wrench_f, _manipulator_consts
+
+    rng = np.random.default_rng(3)
+    consts = _manipulator_consts(MANIPULATOR)
+    for _ in range(50):
+        eta, de, dde = rng.uniform(-2, 2), rng.uniform(-1, 1), rng.uniform(-3, 3)
+        w, dw, a, g = (rng.normal(size=3) for _ in range(4))
+        kin = manipulator_kinematics(eta, de, dde)
+        W_f, pk = _coupling_wrench_f(eta, de, dde, w.tolist(), dw.tolist(), a.tolist(), g.tolist(), consts)
+        np.testing.assert_allclose(W_f, coupling_wrench_B(kin, w, dw, a, g), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(pk, np.concatenate([kin.p_cm_B, kin.dp_cm_B]), rtol=1e-12, atol=1e-12)
+    with pytest.raises(ValueError, match="eta_rate_rad_s must be finite"):
+        _coupling_wrench_f(0.0, math.nan, 0.0, (0, 0, 0), (0, 0, 0), (0, 0, 0), (0, 0, 9.81), consts)
+
+
 def test_diagnostics_as_json_round_trip():
     import json
 

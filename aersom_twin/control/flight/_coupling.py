@@ -113,7 +113,10 @@ def coupling_wrench_B(
 def _manipulator_consts(params: ManipulatorParams) -> tuple:
     """The constants of ``params`` that ``_coupling_wrench_f`` needs, as plain floats (computed once
     per controller: hashing the params for an lru_cache costs ~1 us per call)."""
-    return (params, float(params.mass_kg), _com_M_l(params), _p_BM_l(params), _inertia_M_l(params))
+    def floats(v) -> tuple[float, float, float]:
+        return tuple(float(x) for x in v)
+
+    return (params, float(params.mass_kg), floats(params.com_M_m), floats(params.p_BM_m), floats(params.inertia_kgm2))
 
 
 def _coupling_wrench_f(eta_rad: float, de: float, dde: float, w, dw, a, g, consts: tuple) -> tuple[list[float], list[float]]:
@@ -156,21 +159,6 @@ def _coupling_wrench_f(eta_rad: float, de: float, dde: float, w, dw, a, g, const
         -Jd2 - (wm0 * Jm1 - wm1 * Jm0) - m * (p0 * q1 - p1 * q0),
     ]
     return W, [p0, p1, p2, dp0, dp1, dp2]
-
-
-@lru_cache(maxsize=8)
-def _inertia_M_l(params: ManipulatorParams) -> tuple[float, float, float]:
-    return tuple(float(x) for x in params.inertia_kgm2)
-
-
-@lru_cache(maxsize=8)
-def _p_BM_l(params: ManipulatorParams) -> tuple[float, float, float]:
-    return tuple(float(x) for x in params.p_BM_m)
-
-
-@lru_cache(maxsize=8)
-def _com_M_l(params: ManipulatorParams) -> tuple[float, float, float]:
-    return tuple(float(x) for x in params.com_M_m)
 
 
 __all__ = ["ManipulatorKinematics", "coupling_wrench_B", "manipulator_kinematics"]
