@@ -1,7 +1,7 @@
 """Soak test of the dashboard: ``python benchmarks/soak.py --minutes 60 [--json]``.
 
 Serves ``aersom-twin serve`` (behind its token) and keeps three headless Chromium tabs on it (at
-nice 19: they stand in for the operators' machines) while a
+nice 19, their scheduler autogroups too: they stand in for the operators' machines) while a
 driver acts as an operator would: a mission launched every few minutes, a point cloud uploaded
 and fitted every minute, the stiffening layer toggled, the arm-tip target sent and a pull injected
 every ``--act-s`` seconds. Every ``--sample-s`` it reads the server's resident memory and open
@@ -75,6 +75,19 @@ def _browsers_to_background(root_pid: int) -> None:
                     os.setpriority(os.PRIO_PROCESS, pid, 19)
             except OSError:
                 pass
+            _autogroup_to_background(pid)
+
+
+def _autogroup_to_background(pid: int) -> None:
+    """Chromium starts each browser in a session of its own, so under the kernel's autogroup
+    scheduling its nice only ranks it inside that session's group, which competes with the
+    server's group as an equal; the group's own nice is what ranks it below the server."""
+    group = Path(f"/proc/{pid}/autogroup")
+    try:
+        if int(group.read_text().split("nice")[-1]) < 19:
+            group.write_text("19")
+    except (OSError, ValueError):
+        pass  # no autogroups on this kernel, or not allowed: the process nice above still holds
 
 
 def _fds(pid: int) -> int:

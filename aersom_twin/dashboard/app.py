@@ -20,6 +20,7 @@ from typing import Any, TypeVar
 
 import viser
 
+from aersom_twin.dashboard import _viser_threads
 from aersom_twin.dashboard.access import AccessConfig, Gatekeeper, MessageFirewall, guarded_serve
 from aersom_twin.dashboard.battery import BatteryModel
 from aersom_twin.dashboard.config import ServeConfig
@@ -55,6 +56,7 @@ class Dashboard:
         self.robot_source = robot_source
         access = cfg.access or AccessConfig(host=cfg.host, port=cfg.port, require_token=False)
         self.gate = Gatekeeper(access)
+        _viser_threads.install()  # before the server makes its message buffers
         with guarded_serve(self.gate):  # token, Origin and Host checked before viser sees a request
             self.server = viser.ViserServer(host=cfg.host, port=cfg.port, label="AeRSoM twin", verbose=False)
         self.port = self.server.get_port()
