@@ -162,6 +162,21 @@ class FlightLoop(Protocol):
 
 
 @runtime_checkable
+class ObservingFlightLoop(FlightLoop, Protocol):
+    """A flight loop with an external-wrench observer whose start the twin can settle: a twin that
+    starts hovering in air starts with the observer converged on the air's steady wrench."""
+
+    def reset(self) -> None:
+        """Forget all state (the observer included), as a fresh controller."""
+        ...
+
+    def preset_external_wrench(self, force_I_n: np.ndarray, torque_B_nm: np.ndarray) -> None:
+        """Start the observer's estimate at this wrench (force (3,) in I, torque (3,) about B's origin,
+        in B) at its next first update, as if it had long converged there."""
+        ...
+
+
+@runtime_checkable
 class ArmLoop(Protocol):
     """The 20 Hz soft-arm controller as the twin schedules it."""
 
@@ -178,6 +193,7 @@ __all__ = [
     "ExternalForce",
     "FlightLoop",
     "FlightReference",
+    "ObservingFlightLoop",
     "Sensors",
     "TwinState",
     "VehiclePose",

@@ -422,6 +422,8 @@ class AeroParams:
     # Ground effect, Cheeseman & Bennett (ARC R&M 3021, 1955): T/T_inf = 1 / (1 - (R/4z)^2 / (1 + (V/v_i)^2)).
     # The formula diverges at z/R = 0.25 and was checked against data only above z/R ~0.5, so z is capped at
     # 0.5 R (T/T_inf <= 4/3): assumed. Landed, the rotors are ~0.36 m (1.7 R) up, so the cap binds only in a crash.
+    # z is the distance along the rotor's axis to the surface (assumed for inclined rotors, an extrapolation:
+    # aersom_twin/aero/proximity.py), as for the ceiling effect's d.
     ground_effect_cap_radii: float = 0.5
     # Ceiling effect, Sanchez-Cuevas, Heredia & Ollero, "Multirotor UAS for bridge inspection by contact using the
     # ceiling effect", ICUAS 2017: T/T_inf = 1 / (1 - (1/K1) (R/(d + K2))^2), fitted K1 = 6.924, K2 = 3.782 (cm)

@@ -26,12 +26,13 @@ TRUTH = {"vehicle.total_mass_kg": PAPER_ROBOT.vehicle.total_mass_kg * 1.06,
          "vehicle.motor_time_constant_s": 0.060,
          "aero.h_force_per_thrust_advance": 2.0 * KH}
 
-# 3 s in a 4 m/s wind: the step of the hover point excites the motor lag, its 0.3 m climb shows the mass,
+# 3 s in a 4 m/s wind rising over the first 0.5 s (from a start settled in calm air): the step of the
+# hover point excites the motor lag, its 0.3 m climb shows the mass,
 # the airspeed of the wind and of the step makes the rotors' H-force act
 STEP_MISSION = """
 mission: calib_step
 robot: {mount: flying, start: {position_m: [0, 0, 1.5]}}
-scene: {aerodynamics: true, wind: {mean_m_s: [4, 0, 0]}}
+scene: {aerodynamics: true, wind: {mean_m_s: [4, 0, 0], ramp_s: 0.5}}
 phases:
   - {type: hover, duration_s: 0.5}
   - {type: hover, position_m: [0.3, 0.2, 1.8], duration_s: 2.5}

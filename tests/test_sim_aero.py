@@ -78,7 +78,8 @@ def _hover_sum_omega_sq(z_m: float) -> tuple[float, float]:
 
 def test_ground_effect_lowers_the_hover_thrust():
     """Landing gear 0.3 m above the floor (hubs 0.66 m, 3 rotor radii) against 2 m: Cheeseman-Bennett
-    gives 1 / (1 - (R / 4z)^2) = +0.68 % thrust at equal speed there, +0.07 % at 2 m."""
+    gives 1 / (1 - (R / 4z)^2) = +0.68 % thrust at equal speed there, +0.07 % at 2 m; along the 30 deg
+    tilted axes (z / cos 30) +0.52 % and +0.05 %."""
     low_z = 0.30 - PAPER_ROBOT.vehicle.landing_gear_foot_B_m[2]
     w2_low, f_low = _hover_sum_omega_sq(low_z)
     w2_high, f_high = _hover_sum_omega_sq(2.0)
@@ -226,12 +227,13 @@ def test_arm_drag_elements_cover_the_arm_and_the_tool():
 
 
 def test_wind_experiment_ground_effect_follows_cheeseman_bennett():
-    """On the stand at hub heights 1.7 .. 12 R: the ray casts find the floor at the perpendicular
-    distance, and the thrust factor is the curve's (the station-keeping part is too slow for a test)."""
+    """On the stand at hub heights 1.7 .. 12 R: the ray casts find the floor along each tilted rotor's
+    axis, and the thrust factor is the curve's there (the station-keeping part is too slow for a test)."""
     wind = experiments.load("wind")
     rows = wind.ground_effect()
     assert wind.passed({"ground_effect": rows}), rows
-    assert rows[0]["thrust_ratio"] > 1.02 > rows[-1]["thrust_ratio"] > 1.0  # strong near the floor, fading
+    assert rows[0]["thrust_ratio"] > 1.015 > rows[-1]["thrust_ratio"] > 1.0  # strong near the floor, fading
+    assert all(r["thrust_ratio"] < r["cheeseman_bennett_at_hub_height"] for r in rows[:3])  # inclined: weaker
 
 
 def test_wind_experiment_plots_are_written_as_pngs_beside_the_json(tmp_path):

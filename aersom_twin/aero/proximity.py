@@ -1,10 +1,14 @@
 """Surface proximity (compiled): ground effect on the wake side of a rotor, ceiling effect on its inflow side.
 
 The distances come from ray casts along each rotor's axis, which the integrator does (MuJoCo ``mj_ray``
-from the hub along -z_R for the ground, +z_R for the ceiling; ``inf`` when nothing is hit). For a plane
-surface the image method behind both models uses the perpendicular hub-to-plane distance, d cos(angle
-between the axis and the plane normal); the axial ray over-estimates it by 1/cos (15 % for a 30 deg tilted
-rotor over level ground), so a caller that has the hit normal may pass the perpendicular distance instead.
+from the hub along -z_R for the ground, +z_R for the ceiling; ``inf`` when nothing is hit), and the twin
+passes the distance along the axis. Both models were fitted with the rotor parallel to the surface, where
+that is the perpendicular distance of their image method. For a rotor inclined to the surface (the
+tilted rotors over a floor, any rotor beside a curved blade) the axial distance, d / cos(incidence), is
+taken: assumed, so that the effect fades as the wake meets the surface obliquely (a 30 deg tilted rotor
+over level ground gets ~3/4 of the excess at its hub height) and vanishes for a surface the axis only
+grazes, where the perpendicular distance would go to zero and give the full capped effect to a wake that
+slides along the surface. An extrapolation either way: neither fit covers inclined rotors.
 """
 
 from __future__ import annotations

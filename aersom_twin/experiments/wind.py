@@ -10,8 +10,10 @@ which flew indoors).
   wind held within 5 cm, per layer state (None: not even calm air).
 * Ground effect: the vehicle on the test stand with its rotor hubs at 1.7 .. 12 rotor radii above the
   floor, rotors at the hover speeds: the mean thrust factor against Cheeseman & Bennett's
-  1 / (1 - (R / 4 z)^2) at the hubs' height z (the rays find the floor; tilted rotors see it at the
-  perpendicular distance). ``passed``: the twin within 1 % of the curve everywhere.
+  1 / (1 - (R / 4 z)^2) at each rotor's distance to the floor along its axis, z_hub / cos(tilt) (the
+  rays run along the axes; ``cheeseman_bennett_at_hub_height`` gives the curve at the perpendicular
+  z_hub too: the 30 deg tilted rotors get ~3/4 of its excess). ``passed``: the twin within 1 % of the
+  curve everywhere.
 
 The flight controller is the robot's (the paper's Table_Parameter gains by default; ``--params`` gives
 others): with the paper's attitude stiffness (0.3 N m/rad) the attitude does not hold in air.
@@ -90,7 +92,9 @@ def ground_effect(robot: RobotParams = PAPER_ROBOT, hub_heights_radii: tuple[flo
                   ) -> list[dict]:
     """Mean thrust factor on the stand at each hub height against the Cheeseman-Bennett ratio."""
     R, cap = robot.aero.rotor_radius_m, robot.aero.ground_effect_cap_radii
-    hub_dz = float(np.mean(rotor_geometry(robot.vehicle).p_BR[:, 2]))
+    geometry = rotor_geometry(robot.vehicle)
+    hub_dz = float(np.mean(geometry.p_BR[:, 2]))
+    axis_cos = np.abs(geometry.z_B[:, 2])  # level vehicle: each rotor's axis against the floor's normal
     rows = []
     for h in hub_heights_radii:
         z = h * R
@@ -102,8 +106,10 @@ def ground_effect(robot: RobotParams = PAPER_ROBOT, hub_heights_radii: tuple[flo
         for _ in range(100):
             twin.step(0.005, observe=False)
             f.append(float(np.mean(twin.aero.telemetry().thrust_factor)))
+        along_axis = [float(ground_effect_ratio(z / c, R, cap, 0.0, 1.0)) for c in axis_cos]
         rows.append({"hub_height_radii": h, "thrust_ratio": round(float(np.mean(f)), 5),
-                     "cheeseman_bennett": round(float(ground_effect_ratio(z, R, cap, 0.0, 1.0)), 5)})
+                     "cheeseman_bennett": round(float(np.mean(along_axis)), 5),
+                     "cheeseman_bennett_at_hub_height": round(float(ground_effect_ratio(z, R, cap, 0.0, 1.0)), 5)})
     return rows
 
 

@@ -12,9 +12,10 @@ from aersom_twin.sim.model import build_model, build_spec
 from aersom_twin.sim.model_config import END_EFFECTORS, ModelConfig
 from aersom_twin.sim.scene import SceneBox, SceneMesh
 from aersom_twin.sim.timing import mj_step_per_s
-from aersom_twin.sim.twin import Twin
+from aersom_twin.sim.twin import AirSettling, Twin
 
 __all__ = [
-    "END_EFFECTORS", "ModelAddresses", "ModelConfig", "SceneBox", "SceneMesh", "SimulationError", "Twin", "TwinConfig",
+    "END_EFFECTORS", "AirSettling", "ModelAddresses", "ModelConfig", "SceneBox", "SceneMesh", "SimulationError", "Twin",
+    "TwinConfig",
     "build_model", "build_spec", "build_twin", "mj_step_per_s",
 ]

@@ -173,8 +173,11 @@ def aero_step_plant(t, dt, ar, omega, ctrl_rotor, c_F, qpos, qvel, q_free, vehic
 
 @njit(**_JIT)
 def _ray(m_ptr, d_ptr, p, u, surf, geom_xpos, geom_xmat, geom_size, normal):
-    """Perpendicular distance to the nearest surface geom hit by the ray p + x u (x >= 0), inf if none."""
-    best, cos = math.inf, 1.0
+    """Distance x along the ray p + x u (x >= 0) to the nearest surface geom it hits, inf if none: how far
+    the rotor's wake (or inflow) runs before it meets the surface. Not the perpendicular distance x cos:
+    a surface the ray grazes (a blade's face seen edge-on, a metre along the axis) would be at ~0 and
+    give the full ground effect to a wake that only slides along it."""
+    best = math.inf
     for k in range(surf.shape[0]):
         g, kind = surf[k, 0], surf[k, 1]
         if kind == _MESH:
@@ -183,8 +186,8 @@ def _ray(m_ptr, d_ptr, p, u, surf, geom_xpos, geom_xmat, geom_size, normal):
             x = mju_rayGeom(geom_xpos[g].ctypes.data, geom_xmat[g].ctypes.data, geom_size[g].ctypes.data,
                             p.ctypes.data, u.ctypes.data, kind, normal.ctypes.data)
         if 0.0 <= x < best:
-            best, cos = x, abs(u[0] * normal[0] + u[1] * normal[1] + u[2] * normal[2])
-    return best * cos
+            best = x
+    return best
 
 
 @njit(**_JIT)

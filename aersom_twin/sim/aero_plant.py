@@ -8,8 +8,8 @@ Before each run of compiled steps (``before_run``; a run lasts at most ``RUN_HOR
 speed noise. At the start of a run, once ``RAY_PERIOD_S`` (50 Hz) has passed, two ray casts per rotor
 (compiled: ``_aero_kernel.rays_if_due``) from its hub along -z_R and +z_R against the scene's surfaces
 only (``mju_rayGeom`` / ``mj_rayMesh`` per surface geom: the robot's own geoms, and objects thinner
-than a rotor radius, a cable, give no ground effect); the distance handed to the kernel is the
-perpendicular one to the surface hit (the image method's), from the hit normal. ``telemetry()`` gives
+than a rotor radius, a cable, give no ground effect); the distance handed to the kernel is the one along
+the axis to the surface hit (aersom_twin/aero/proximity.py says why not the perpendicular one). ``telemetry()`` gives
 the last step's values for the ``/wind`` channel.
 
 Randomness: the ``SeedSequence`` given to ``reset`` (the twin's fifth stream), split into the wind's

@@ -22,12 +22,15 @@ def build_twin(
 ) -> Twin:
     """A twin of ``robot`` (default: ``config.robot``) reset with ``seed`` at the configured start
     pose, its rotors already at the speeds that hold the robot there (``hover``; else at rest, as
-    for a twin on the test stand), the layer ``jammed`` or not, with these loops attached."""
+    for a twin on the test stand; in air, with ``Twin.settle_in_air``), the layer ``jammed`` or not,
+    with these loops attached."""
     config = TwinConfig() if config is None else config
     if robot is not None:
         config = replace(config, robot=robot)
     twin = Twin(config, flight=flight, arm=arm)
     twin.reset(seed, jammed=jammed, rotor_speed_rad_s=twin.hover_rotor_speeds() if hover else None)
+    if hover:
+        twin.settle_in_air()  # in air with an observing flight loop: start in steady air
     return twin
 
 

@@ -10,7 +10,7 @@ plant models; ``_kernels.twin_steps`` runs the steps between two Python events o
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import mujoco
 import numpy as np
@@ -24,6 +24,7 @@ from aersom_twin.interfaces import (
     ExternalForce,
     FlightLoop,
     FlightReference,
+    ObservingFlightLoop,
     Sensors,
     TwinState,
     VehiclePose,
@@ -63,6 +64,18 @@ def _f64(x) -> np.ndarray:  # x itself if a C-contiguous float64 array (commands
     return x if ok else np.ascontiguousarray(x, dtype=float)
 
 
+@dataclass(frozen=True, kw_only=True)
+class AirSettling:
+    """The steady start ``Twin.settle_in_air`` found: the observer starts at ``force_I_n`` (3,) in I and
+    ``torque_B_nm`` (3,) about B's origin in B; ``residual_hold`` (6,) the stand's mean wrench in the last
+    round (force in I, torque in B: what is left unsettled); ``rotor_speed_rad_s`` (6,) the start speeds."""
+
+    force_I_n: np.ndarray
+    torque_B_nm: np.ndarray
+    residual_hold: np.ndarray
+    rotor_speed_rad_s: np.ndarray
+
+
 class Twin:
     """The digital twin. Typical use::
 
@@ -75,7 +88,8 @@ class Twin:
     ``sensors()`` (delayed, noisy; pure: draws no random numbers); ``set_command(cmd | **fields)``
     and ``command``; ``set_flight_reference``/``set_arm_target``/``set_loops`` (controllers run at
     their ``rate_hz`` on ``sensors()``); ``add_disturbance(ExternalForce)``, ``set_tip_force``,
-    ``clear_disturbances``; ``set_on_stand(bool)``; ``set_stiffening_layer(bool)``;
+    ``clear_disturbances``; ``settle_in_air()`` (a steady start in air); ``set_on_stand(bool)``;
+    ``set_stiffening_layer(bool)``;
     ``hover_wrench_B``/``hover_rotor_speeds``; ``tip_in_S0``, ``chamber_lengths_m``;
     ``body_poses()``/``body_meshes()`` for drawing; ``warnings()``; ``model``/``data``/``dt``/``time_s``;
     ``config`` (resolved) and ``robot`` (its parameters); ``addr`` (model indices).
@@ -194,6 +208,8 @@ class Twin:
         eta = cfg.eta0_rad if eta_rad is None else float(eta_rad)
         if not (math.isfinite(yaw) and math.isfinite(eta)):
             raise ValueError(f"yaw_rad and eta_rad must be finite, got {yaw!r}, {eta!r}")
+        self._reset_kwargs = dict(seed=seed, p_IB_m=p_IB_m, yaw_rad=yaw_rad, eta_rad=eta_rad, on_stand=on_stand,
+                                  rotor_speed_rad_s=rotor_speed_rad_s, jammed=jammed)
         mujoco.mj_resetData(m, d)
         q = a.q_free
         d.qpos[q:q + 3] = p
@@ -317,6 +333,73 @@ class Twin:
         self.layer.set_has_layer(present, self.data.qpos)
         if present and self.command.jam:
             self.layer.set_jammed(True, self.data.qpos)
+
+    def settle_in_air(self, *, rounds: int = 3, hold_s: float = 1.0) -> AirSettling | None:
+        """Start hovering in steady air, as after a takeoff much longer than the flight controller's
+        observer takes to converge (K_e 0.25 /s: 4 s), not with the air switched on at t = 0. In air the
+        rotors' wake pushes on the arm and the tool from the first step (0.3 N m on the paper's robot
+        hovering at eta = 0), which the observer would take back only over ~10 s, the paper's attitude
+        gains tilting the robot meanwhile.
+
+        Each round restarts the twin as it was reset, welds the vehicle to the stand where it is,
+        starts the observer at the current guess, flies the flight loop ``hold_s`` (the arm loop off)
+        and takes the mean wrench the stand held over the second half: released, the robot would
+        feel minus that, so the guess moves by it (a Newton step: the control wrench follows the
+        estimate one to one; the rounds replay the same seeded air, so the second already lands on
+        the mean of that window). The air is not steady (the wake's load follows the motors' speed
+        noise and the arm's swing: +-0.04 N m over seconds on the paper's robot), hence a window of a
+        second, not a tick. Then the twin restarts once more, rotors at the last round's mean
+        speeds, the observer at the guess, the loops, command, flight reference and arm target as they
+        were. The same seed gives the same start. Call right after ``reset`` with the loops attached,
+        before disturbances are added. Returns None and changes nothing in vacuum, on the stand, or
+        for a flight loop without an observer (not an ``ObservingFlightLoop``)."""
+        flight, arm = self.loops.flight, self.loops.arm
+        if not self.aero.enabled or self.on_stand or not isinstance(flight, ObservingFlightLoop):
+            return None
+        if self.data.time != 0.0:
+            raise RuntimeError(f"settle_in_air runs right after reset (twin time 0), not at t = {self.data.time:.3f} s")
+        if rounds < 1 or not hold_s > 0.0:
+            raise ValueError(f"settle_in_air needs rounds >= 1 and hold_s > 0, got {rounds}, {hold_s}")
+        kwargs = dict(self._reset_kwargs)
+        held = (self.command, self.flight_reference, self.arm_target_S0_m)
+        ticks = max(2, int(round(hold_s * flight.rate_hz)))
+        F_I, tau_B = np.zeros(3), np.zeros(3)
+        for _ in range(rounds):
+            self._restart(kwargs, held, flight, None)
+            flight.preset_external_wrench(F_I, tau_B)
+            self.set_on_stand(True)
+            hold, omega = np.zeros(6), np.zeros(6)
+            for i in range(ticks):
+                self.step(1.0 / flight.rate_hz, observe=False)
+                if 2 * i >= ticks:
+                    hold += self._stand_wrench()
+                    omega += self.omega
+            n = ticks - (ticks + 1) // 2
+            hold, omega = hold / n, omega / n
+            F_I, tau_B = F_I - hold[:3], tau_B - hold[3:]
+        kwargs["rotor_speed_rad_s"] = omega
+        self._restart(kwargs, held, flight, arm)
+        flight.preset_external_wrench(F_I, tau_B)
+        return AirSettling(force_I_n=F_I, torque_B_nm=tau_B, residual_hold=hold, rotor_speed_rad_s=omega)
+
+    def _restart(self, kwargs: dict, held: tuple, flight: ObservingFlightLoop, arm: ArmLoop | None) -> None:
+        self.reset(**kwargs)
+        command, reference, target = held
+        self.set_command(command)
+        self.set_flight_reference(reference)
+        self.set_arm_target(target)
+        flight.reset()
+        self.set_loops(flight=flight, arm=arm)
+
+    def _stand_wrench(self) -> np.ndarray:
+        """(6,) the stand weld's generalized force on the vehicle's free joint in the last step: force in
+        I, torque about B's origin in B (the free joint's coordinates); floor contacts excluded."""
+        m, d = self.model, self.data
+        rows = (d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY) & (d.efc_id == self.addr.eq_stand)
+        f = np.where(rows, d.efc_force, 0.0)
+        q = np.zeros(m.nv)
+        mujoco.mj_mulJacTVec(m, d, q, f)
+        return q[self.addr.d_free:self.addr.d_free + 6]
 
     # ------------------------------------------------------------------ stepping
     def hover_wrench_B(self) -> np.ndarray:
@@ -525,4 +608,4 @@ class Twin:
         return body_meshes(self.model)
 
 
-__all__ = ["SimulationError", "Twin", "TwinConfig"]
+__all__ = ["AirSettling", "SimulationError", "Twin", "TwinConfig"]

@@ -140,6 +140,11 @@ class FlightController:
         if self.log is not None:
             self.log.clear()
 
+    def preset_external_wrench(self, force_I_n: np.ndarray, torque_B_nm: np.ndarray) -> None:
+        """The external-wrench estimate starts at this wrench (``ObservingFlightLoop``; see
+        ``WrenchEstimator.preset``)."""
+        self.estimator.preset(force_I_n, torque_B_nm)
+
     def gravity_wrench_B(self, R_IB: np.ndarray, eta_rad: float) -> np.ndarray:
         """Wrench (6,) in B that holds the robot still at attitude R_IB with the rotary angle eta:
         G of Eq.FlightDyn.2 minus the static part of W_m (the manipulator's weight torque)."""

@@ -11,6 +11,7 @@ momentum J_b w_b stays in B. The force estimate is returned in B like the torque
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -55,6 +56,7 @@ class WrenchEstimator:
     def reset(self) -> None:
         # state as plain floats (3-vectors are faster as Python floats than as numpy arrays)
         self._started = False
+        self._preset: tuple[list[float], list[float]] | None = None
         self._lin0 = [0.0, 0.0, 0.0]
         self._ang0 = [0.0, 0.0, 0.0]
         self._int_lin = [0.0, 0.0, 0.0]
@@ -73,6 +75,17 @@ class WrenchEstimator:
             r[2] * f[0] + r[5] * f[1] + r[8] * f[2],
             *self._tau_B,
         ]
+
+    def preset(self, force_I_n: np.ndarray, torque_B_nm: np.ndarray) -> None:
+        """Start the estimate at this wrench (force (3,) in I, torque (3,) in B) from the first update
+        on, as an observer that has long converged there: the integrals start at minus the estimate
+        over K_e. Cleared by ``reset``; an observer already started is re-based on its next update."""
+        F = [float(x) for x in np.asarray(force_I_n, dtype=float).reshape(3)]
+        T = [float(x) for x in np.asarray(torque_B_nm, dtype=float).reshape(3)]
+        if not all(map(math.isfinite, F + T)):
+            raise ValueError(f"preset wrench must be finite, got {F + T!r}")
+        self._preset = (F, T)
+        self._started = False
 
     @property
     def wrench_B(self) -> np.ndarray:
@@ -131,6 +144,12 @@ class WrenchEstimator:
         if not self._started:
             self._lin0, self._ang0 = lin, [Jw0, Jw1, Jw2]
             self._started = True
+            if self._preset is not None:
+                F, T = self._preset
+                self._preset = None
+                self._F_I, self._tau_B = F, T
+                self._int_lin = [-F[i] / self._ke_fl[i] for i in range(3)]
+                self._int_ang = [-T[i] / self._ke_tl[i] for i in range(3)]
             return self._wrench_B_list()
         # model part of the momentum rate (everything except W_e), with the previous estimate
         if P is not None:
