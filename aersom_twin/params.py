@@ -465,7 +465,7 @@ class VibrationParams:
     # (thrust, not torque) and slow. 2 % rms (the earlier value) is 4 % rms thrust, ~0.6 N per rotor at hover: a
     # torque the paper's attitude stiffness (0.3 N m/rad) would answer with tens of degrees, which the flown robot
     # under its Pixhawk did not show. Measured with the paper's gains in calm air, the wake on the arm off
-    # (docs/architecture.md, "The air and the paper's gains"): 0.25 % -> 2 deg, 1 % -> 9 deg, 2 % -> lost.
+    # (docs/architecture.md, "The air and the paper's gains"; settled start): 0.25 % -> 2-4 deg, 1 % -> 9-15 deg.
     motor_speed_noise_fraction: float = 0.0025
     motor_speed_noise_time_constant_s: float = 0.040
 

@@ -18,7 +18,7 @@ from aersom_twin.params_file import parse_params
 from aersom_twin.recording.poses import PoseTopicError, read_pose_track
 from aersom_twin.recording.replay import run_mission
 
-# The paper's attitude gains cannot hold the attitude in air (tests/test_sim_aero.py); these can.
+# The paper's attitude gains (0.3 N m/rad) do not hold the attitude in turbulence (`experiment wind`); these can.
 AIR_GAINS = {"flight_control": {"kp_diag": [20.0, 20.0, 20.0, 9.0, 9.0, 9.0],
                                 "kv_diag": [12.0, 12.0, 12.0, 1.1, 1.1, 1.1]}}
 KH = PAPER_ROBOT.aero.h_force_per_thrust_advance

@@ -3,17 +3,13 @@ effect in closed-loop hover, station keeping in a 5 m/s wind with the recorded a
 checked against the laws and against the flight controller's estimate, the rotor wake bending the
 arm, seeded turbulence, the /wind channel recorded and replayed, and the vacuum plant unchanged.
 
-The closed-loop tests fly the paper's flight controller with its attitude gains raised 30 times
-(``AIR_GAINS``): with Table_Parameter's (0.3 N m/rad, 0.2 N m s/rad) the rotor wake on the arm tilts
-the hovering vehicle by ~15 deg (a slow transient; docs/architecture.md, "The air and the paper's
-gains", has the measurements), enough to hide the ground effect's 0.7 %, and turbulence tips it over
-(why ``aerodynamics`` is off by default). Positions and the estimator are the paper's.
+The closed-loop tests fly the paper's flight controller with its Table_Parameter gains, from a start
+settled in the air (``Twin.settle_in_air``).
 """
 
 import hashlib
 import json
 import math
-from dataclasses import replace
 
 import jsonschema
 import numpy as np
@@ -34,10 +30,6 @@ from aersom_twin.sim.aero_plant import drag_elements
 from aersom_twin.vehicle import rotor_geometry
 
 from conftest import ROOT
-
-_FC = PAPER_ROBOT.flight_control
-AIR_GAINS = replace(PAPER_ROBOT, flight_control=replace(
-    _FC, kp_diag=_FC.kp_diag[:3] + (9.0,) * 3, kv_diag=_FC.kv_diag[:3] + (1.1,) * 3))
 
 # missions/hover_smoke.yaml at seed 0 before the twin had air (/tmp/baseline/missions/hover_smoke.json):
 # the digest of its /state, /command, /estimate and /arm rows and its metrics
@@ -65,8 +57,8 @@ def test_vacuum_is_todays_plant_bit_for_bit():
 
 
 def _hover_sum_omega_sq(z_m: float) -> tuple[float, float]:
-    cfg = TwinConfig(robot=AIR_GAINS, p_IB0_m=(0.0, 0.0, z_m), aerodynamics=True)
-    twin = build_twin(cfg, seed=0, flight=FlightController(FlightControllerConfig.for_robot(AIR_GAINS)))
+    cfg = TwinConfig(robot=PAPER_ROBOT, p_IB0_m=(0.0, 0.0, z_m), aerodynamics=True)
+    twin = build_twin(cfg, seed=0, flight=FlightController(FlightControllerConfig.for_robot(PAPER_ROBOT)))
     twin.step(1.0)
     w2, f = [], []
     for _ in range(400):
@@ -114,7 +106,7 @@ scene: {aerodynamics: true, wind: {mean_m_s: [5, 0, 0], ramp_s: 20}}
 phases:
   - {type: hover, duration_s: 24}
 """
-    r = MissionRunner(load_mission_text(text, "wind.yaml", robot=AIR_GAINS), seed=0)
+    r = MissionRunner(load_mission_text(text, "wind.yaml", robot=PAPER_ROBOT), seed=0)
     return r.run(), r.rows
 
 

@@ -19,7 +19,7 @@ EXPERIMENTS: dict[str, str] = {
     "arm-ablation": "aersom_twin.experiments.arm_ablation",
     "arm-dynamic": "aersom_twin.experiments.arm_dynamic",
     "stiffness": "aersom_twin.experiments.stiffness",
-    "load": "aersom_twin.experiments.load",
+    "load": "aersom_twin.experiments.load_capacity",  # not .load: importing it would shadow load() here
     "wind": "aersom_twin.experiments.wind",  # the twin in air: station keeping in wind, ground effect
     "paper": "aersom_twin.experiments.paper",  # all of the above + the manipulation missions, side by side
 }

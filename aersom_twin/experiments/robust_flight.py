@@ -75,14 +75,17 @@ LOST_POSITION_M = 1.0  # a flight test is stopped (crash) beyond 1 m from the po
 LOST_TILT_DEG = 60.0
 
 def fly(schedule: RobustFlightSchedule, controller_config: FlightControllerConfig, seed: int, record_hz: float = 100.0,
-        robot: RobotParams = PAPER_ROBOT) -> dict:
-    """Fly the schedule on a twin of ``robot``; returns time series (numpy arrays): ``t_s``,
+        robot: RobotParams = PAPER_ROBOT, aerodynamics: bool = False) -> dict:
+    """Fly the schedule on a twin of ``robot`` (in calm air from a settled start with ``aerodynamics``,
+    else in vacuum); returns time series (numpy arrays): ``t_s``,
     ``e_p_I_m`` (N, 3), ``e_rpy_rad`` (N, 3), ``eta_rad``, ``ext_wrench_B`` (N, 6) ground truth,
     ``ctrl`` = the controller log (200 Hz: wrench_e_hat_B, e_p_B, ...), ``wall_s``, ``diverged``."""
     cap = int(schedule.duration_s * controller_config.rate_hz) + 10
     ctrl = FlightController(replace(controller_config, log_capacity=cap))
-    twin = build_twin(TwinConfig(robot=robot, p_IB0_m=tuple(schedule.start_point_I_m)), seed=seed)
+    twin = build_twin(TwinConfig(robot=robot, p_IB0_m=tuple(schedule.start_point_I_m), aerodynamics=aerodynamics),
+                      seed=seed)
     twin.set_loops(flight=ctrl)
+    twin.settle_in_air()  # no-op in vacuum
     ref = FlightReference(p_IB_d=schedule.hover_point_I_m.copy())
     twin.set_flight_reference(ref)
     for pull in schedule.pulls:
@@ -176,16 +179,19 @@ def _settle_time_s(run: dict, tol_m: float = 0.02) -> float | None:
     return round(float(t[out[-1] + 1]), 3)
 
 
-def _fly_variant(job: tuple[str, RobustFlightSchedule, FlightControllerConfig, int, RobotParams]) -> tuple[str, dict]:
-    name, sched, cfg, seed, robot = job
+def _fly_variant(job: tuple[str, RobustFlightSchedule, FlightControllerConfig, int, RobotParams, bool],
+                 ) -> tuple[str, dict]:
+    name, sched, cfg, seed, robot, aerodynamics = job
     print(f"robust-flight: flying {name} ...", file=sys.stderr, flush=True)
-    return name, fly(sched, cfg, seed, robot=robot)
+    return name, fly(sched, cfg, seed, robot=robot, aerodynamics=aerodynamics)
 
 
-def run(seed: int = 0, workers: int | None = None, robot: RobotParams = PAPER_ROBOT) -> dict:
-    """The test and its ablations on ``robot`` (same seed, same pulls). The test flight flies
-    first, alone; the independent ablations then fly in ``workers`` processes (default: one per
-    CPU core; ``workers`` <= 1: here, one after the other)."""
+def run(seed: int = 0, workers: int | None = None, robot: RobotParams = PAPER_ROBOT, aerodynamics: bool = False,
+        ) -> dict:
+    """The test and its ablations on ``robot`` (same seed, same pulls), in vacuum or, with
+    ``aerodynamics``, in calm air (wake, ground effect, vibration; the start settled in it). The test
+    flight flies first, alone; the independent ablations then fly in ``workers`` processes (default:
+    one per CPU core; ``workers`` <= 1: here, one after the other)."""
     sched = robust_flight_schedule(np.random.default_rng(seed), robot=robot)
     variants = {
         "twin": FlightControllerConfig.for_robot(robot),
@@ -193,7 +199,7 @@ def run(seed: int = 0, workers: int | None = None, robot: RobotParams = PAPER_RO
         "no_coupling_model": FlightControllerConfig.for_robot(robot, use_coupling_model=False),
         "quasi_static_coupling": FlightControllerConfig.for_robot(robot, coupling_dynamic_terms=False),
     }
-    jobs = [(name, sched, cfg, seed, robot) for name, cfg in variants.items()]
+    jobs = [(name, sched, cfg, seed, robot, bool(aerodynamics)) for name, cfg in variants.items()]
     n_workers = min(len(jobs) - 1, workers if workers is not None else (os.cpu_count() or 1))
     t_wall = time.perf_counter()
     # the test flight first, alone (its real-time factor is the one reported), then the ablations
@@ -213,6 +219,7 @@ def run(seed: int = 0, workers: int | None = None, robot: RobotParams = PAPER_RO
     return {
         "experiment": "robust-flight",
         "seed": int(seed),
+        "aerodynamics": bool(aerodynamics),
         "table": tables["twin"],
         "paper": PAPER_TABLE_EXP1,
         "ablation": {

@@ -7,6 +7,7 @@ This module sits above the sweep layer because ``experiment paper`` runs a sweep
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import sys
 from pathlib import Path
@@ -29,6 +30,11 @@ def _positive(text: str) -> int:
     return n
 
 
+def _flies_in_air(module) -> bool:
+    run = getattr(module, "run", None)
+    return callable(run) and "aerodynamics" in inspect.signature(run).parameters
+
+
 def _run(args: argparse.Namespace) -> int:
     try:
         module = experiments.load(args.name)
@@ -44,6 +50,9 @@ def _run(args: argparse.Namespace) -> int:
     if args.address is not None and args.backend != "ray":
         sys.stderr.write("aersom-twin experiment: --address joins a Ray cluster: give --backend ray\n")
         return 2
+    if args.air and not _flies_in_air(module):
+        airborne = sorted(n for n in experiments.EXPERIMENTS if _flies_in_air(experiments.load(n)))
+        return fail(f"experiment {args.name} has no --air (it works for: {', '.join(airborne)})")
     if args.plots is not None and args.name not in PLOTTED:
         return fail(f"experiment {args.name} has no plots (--plots works for: {', '.join(PLOTTED)})")
     if args.resume and args.sweep_out is None:
@@ -67,6 +76,8 @@ def _run(args: argparse.Namespace) -> int:
             report = module.run(seed=args.seed, robot=robot, n_seeds=args.seeds, backend=args.backend or "local",
                                 address=args.address, workers=args.workers, sweep_dir=args.sweep_out,
                                 resume=args.resume)
+        elif args.air:
+            report = module.run(seed=args.seed, robot=robot, aerodynamics=True)
         else:
             report = module.run(seed=args.seed, robot=robot)
     except ExperimentInputError as exc:  # bad input (an environment setting, a report file): one line, no
@@ -126,6 +137,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("experiment", help="reproduce one of the paper's experiments on the twin")
     p.add_argument("name", help="one of: " + ", ".join(sorted(experiments.EXPERIMENTS)))
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--air", action="store_true",
+                   help="fly in calm air (wake, ground effect, vibration; the start settled in it), not in vacuum")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--plots", type=Path, metavar="DIR",
                    help="also write the report as DIR/NAME.json and a PNG per curve beside it (experiments with plots: "
