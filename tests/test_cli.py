@@ -164,3 +164,27 @@ def test_run_with_out_not_a_folder_is_one_line_before_the_run(tmp_path):
         assert r.returncode == 1 and "Traceback" not in r.stderr and "internal error" not in r.stderr, r.stderr
         assert r.stderr.strip() == f"aersom-twin: --out {out}: {words}"
     assert f.read_text() == "keep me\n"
+
+
+def test_air_is_offered_where_an_experiment_flies_and_reaches_its_run(monkeypatch, capsys):
+    """``--air`` goes to the run of an experiment that takes ``aerodynamics``; elsewhere one line names
+    where it works, before anything runs. Every experiment module loads (one named like the loader
+    once shadowed it)."""
+    import types
+
+    from aersom_twin import cli, experiments
+
+    modules = {name: experiments.load(name) for name in experiments.EXPERIMENTS}
+    assert callable(experiments.load) and all(callable(m.run) for m in modules.values())
+    assert cli.main(["experiment", "stiffness", "--air"]) == 1
+    assert "has no --air (it works for: robust-flight)" in capsys.readouterr().err
+    seen = {}
+
+    def fake_run(seed=0, robot=None, aerodynamics=False):
+        seen["aerodynamics"] = aerodynamics
+        return {"experiment": "robust-flight", "aerodynamics": aerodynamics}
+
+    fake = types.SimpleNamespace(run=fake_run, render=lambda r: "ok", passed=lambda r: True)
+    monkeypatch.setattr(experiments, "load", lambda name: fake)
+    assert cli.main(["experiment", "robust-flight", "--air", "--json"]) == 0
+    assert seen == {"aerodynamics": True} and json.loads(capsys.readouterr().out)["aerodynamics"] is True
