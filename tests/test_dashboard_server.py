@@ -394,13 +394,19 @@ def test_manual_commands_are_refused_during_a_mission_but_a_pull_is_applied_and_
     monkeypatch.setattr(dash, "notify", lambda client, title, body, *, level="info": notes.append((title, body, level)))
     runner = _launch_long(dash)
     twin = runner.twin
-    command_before, ref_before = twin.command, twin.flight_reference
+    # what the manual controls would set (the controllers replace the command object every tick)
+    manual_fields = ("eta_target_rad", "jam", "gripper_opening_m", "spindle_speed_rad_s")
+
+    def manual_view():
+        return {f: getattr(twin.command, f) for f in manual_fields}, twin.arm_target_S0_m.tolist()
+
+    before, ref_before = manual_view(), twin.flight_reference
     for handle in (manual.gizmo, manual.eta, manual.tip_apply, manual.jam, manual.gripper, manual.spindle):
         notes.clear()
         _fire(handle)
         assert notes and notes[-1][2] == "error" and "A mission is running: pause or abort it first" in notes[-1][1], \
             (handle, notes)
-    assert twin.command is command_before and twin.flight_reference is ref_before  # nothing reached the twin
+    assert manual_view() == before and twin.flight_reference is ref_before  # nothing reached the twin
     # the pull wire disturbs the mission: applied to its twin and recorded in its /events
     applied: list = []
     real_add = twin.add_disturbance
