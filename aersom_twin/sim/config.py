@@ -46,9 +46,9 @@ class TwinConfig:
     sensor_noise: bool = True
     flight_rate_hz: float | None = None
     arm_rate_hz: float | None = None
-    # off by default for now: with the paper's flight gains (Table_Parameter: attitude 0.3 N m/rad, K_e 0.25 /s)
-    # the rotor wake on the arm tilts the hovering twin ~15 deg and turbulence tips it over (docs/architecture.md,
-    # "The air and the paper's gains"). Turn it on where the controller copes.
+    # off by default: with the paper's flight gains (Table_Parameter: attitude 0.3 N m/rad) the twin hovers in
+    # calm air (from a settled start), but the wake on an arm that turns, the push on a blade and turbulence tip
+    # it over (docs/architecture.md, "The air and the paper's gains"). Turn it on where the controller copes.
     aerodynamics: bool = False
     wind: WindConfig = CALM
     wind_ramp_s: float = 0.0

@@ -6,8 +6,8 @@
 # Targets are the paper's numbers (cm -> m, deg -> rad), each matched within 25 % of itself (a
 # relative weight, so large and small entries count alike). Flown in vacuum as the shipped mission and
 # `experiment robust-flight` fly: the rotor vibration (vibration.motor_speed_noise_fraction) acts only
-# in air, and in air the paper's gains leave a 13-15 deg tilt (docs/architecture.md, "The air and the
-# paper's gains") against interval V's 1-2 deg, so it is not a parameter here.
+# in air, and in air the paper's gains lose the robust-flight test at 32 s, when the arm turns through a
+# rotor's wake (docs/architecture.md, "The air and the paper's gains"), so it is not a parameter here.
 calibrate: lab_interval_v
 parameters:   # the motion-capture figures params.py marks "assumed"; bounds: physically plausible OptiTrack/Wi-Fi
   - {key: mocap.position_noise_m, min: 0.00001, max: 0.02}
