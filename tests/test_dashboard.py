@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import math
 import time
 import types
 from pathlib import Path
@@ -245,3 +247,39 @@ def test_user_text_is_shown_literally_in_markdown():
     c = md_code("a`b.ply")
     assert c == "`a'b.ply`" and c.count("`") == 2
     assert len(md_text("y" * 5000)) <= 200 and md_text("y" * 5000).endswith("…")
+
+
+class _CountingHandle:
+    """A scene node that counts the pose properties a client would be sent."""
+
+    def __init__(self) -> None:
+        self.sets = 0
+        self.position, self.wxyz = None, None
+
+    def __setattr__(self, name, value):
+        if name in ("position", "wxyz") and value is not None:
+            object.__setattr__(self, "sets", self.sets + 1)
+        object.__setattr__(self, name, value)
+
+
+def test_the_scene_stream_sends_a_pose_only_once_it_moved_a_visible_amount():
+    """Moves under 0.5 mm / 0.5 mrad (sub-pixel in the default view) are not sent; they add up against
+    the pose last sent, so what a browser shows stays within the tolerance; q and -q are one pose."""
+    from aersom_twin.dashboard import scene as scene_mod
+
+    live = types.SimpleNamespace()
+    server = types.SimpleNamespace(atomic=contextlib.nullcontext, scene=_FakeScene())
+    sync = SceneSync(server, live)
+    h = sync._handles["vehicle"] = _CountingHandle()
+    q0 = np.array([1.0, 0.0, 0.0, 0.0])
+    sync.show_poses([("vehicle", np.array([0.0, 0.0, 1.0]), q0)])
+    assert h.sets == 2 and sync.poses_sent == 1
+    step = 0.4 * scene_mod.POSE_TOLERANCE_M
+    sync.show_poses([("vehicle", np.array([step, 0.0, 1.0]), q0)])
+    sync.show_poses([("vehicle", np.array([2 * step, 0.0, 1.0]), -q0)])  # the same rotation
+    assert h.sets == 2 and sync.poses_skipped == 2
+    sync.show_poses([("vehicle", np.array([3 * step, 0.0, 1.0]), q0)])  # 1.2 x the tolerance from the last sent
+    assert h.sets == 4 and h.position == [3 * step, 0.0, 1.0]
+    tilt = np.array([math.cos(1e-3 / 2), math.sin(1e-3 / 2), 0.0, 0.0])  # 1 mrad about x
+    sync.show_poses([("vehicle", np.array([3 * step, 0.0, 1.0]), tilt)])
+    assert h.sets == 6 and np.allclose(h.wxyz, tilt)

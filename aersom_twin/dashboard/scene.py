@@ -64,9 +64,31 @@ def _per_body_parts(meshes) -> dict[str, list[tuple[tuple, np.ndarray, np.ndarra
     return out
 
 
+# A body's pose is sent again once it is this far from the pose last sent: 0.5 mm, and 0.5 mrad of
+# rotation (a 1 m body's end moves 0.5 mm), under one pixel of the default view (~2.3 mm at 1280 px
+# across 3 m). A hovering robot moves less than that in most 25 ms frames, and each pose property a
+# client is sent costs the server ~40 us (viser's setter: cast, compare, message, buffer push).
+POSE_TOLERANCE_M = 5e-4
+POSE_TOLERANCE_QUAT = 2.5e-4  # quaternion components: |dq| ~ angle / 2
+
+
+def _moved(p, q, sent) -> bool:
+    """Whether ``p`` (3 floats, m) and ``q`` (wxyz) differ from ``sent`` = (p, q) by a tolerance."""
+    if sent is None:
+        return True
+    sp, sq = sent
+    if abs(p[0] - sp[0]) > POSE_TOLERANCE_M or abs(p[1] - sp[1]) > POSE_TOLERANCE_M \
+            or abs(p[2] - sp[2]) > POSE_TOLERANCE_M:
+        return True
+    sign = 1.0 if q[0] * sq[0] + q[1] * sq[1] + q[2] * sq[2] + q[3] * sq[3] >= 0.0 else -1.0  # q and -q: one rotation
+    return any(abs(sign * q[i] - sq[i]) > POSE_TOLERANCE_QUAT for i in range(4))
+
+
 class SceneSync:
     """Robot bodies under ``/robot``; ``frames_sent`` counts streamed pose frames (for the
-    30 Hz figure); ``paused`` stops the live stream (replay drives the bodies instead)."""
+    30 Hz figure); ``paused`` stops the live stream (replay drives the bodies instead). A body is
+    drawn within ``POSE_TOLERANCE_M`` / ``POSE_TOLERANCE_QUAT`` of its pose: smaller moves are not
+    sent (``poses_sent`` / ``poses_skipped`` count them)."""
 
     def __init__(self, server: Any, live: LiveTwin, *, rate_hz: float = 30.0, trail_length: int = 200) -> None:
         self.server = server
@@ -75,6 +97,8 @@ class SceneSync:
         self.frames_sent = 0
         self.paused = False
         self._handles: dict[str, Any] = {}
+        self._sent: dict[str, tuple[list[float], list[float]]] = {}  # body -> the pose its handle shows
+        self.poses_sent = self.poses_skipped = 0
         self.parts: dict[str, list] = {}  # body -> [(rgba, V, F)] as drawn
         self._built_for: Any = None
         self._trail: deque[np.ndarray] = deque(maxlen=trail_length)
@@ -100,6 +124,7 @@ class SceneSync:
             for h in self._handles.values():
                 h.remove()
             self._handles.clear()
+            self._sent.clear()
             self.parts = _per_body_parts(meshes)
             for body, parts in self.parts.items():
                 node = self.server.scene.add_frame(f"/robot/{body}", show_axes=False)
@@ -156,9 +181,16 @@ class SceneSync:
         with self._lock, self.server.atomic():
             for body, p, q in poses:
                 h = self._handles.get(body)
-                if h is not None:
-                    h.position = p
-                    h.wxyz = q
+                if h is None:
+                    continue
+                pl, ql = np.asarray(p, dtype=float).tolist(), np.asarray(q, dtype=float).tolist()
+                if not _moved(pl, ql, self._sent.get(body)):
+                    self.poses_skipped += 1
+                    continue
+                h.position = pl
+                h.wxyz = ql
+                self._sent[body] = (pl, ql)
+                self.poses_sent += 1
             if trail_point is not None:
                 self._trail.append(np.asarray(trail_point, dtype=np.float32))
                 if draw_trail and self.show_trail and len(self._trail) > 2:
