@@ -72,12 +72,19 @@ class ManualDriver:
     """Steps the twin with whatever references and commands the Manual panel set."""
 
     name = "manual"
-    quantum_s = 0.0
     done = False
     paused = False
 
     def __init__(self, twin: Any) -> None:
         self.twin = twin
+
+    @property
+    def quantum_s(self) -> float:
+        """The flight controller's period when the twin flies one (else the physics step): whole
+        controller periods per step, so each compiled run of physics ends at a controller tick
+        rather than at an arbitrary millisecond (~1.3 runs per controller update before)."""
+        rate = getattr(getattr(self.twin, "flight", None), "rate_hz", None)
+        return 1.0 / float(rate) if rate else 0.0
 
     def step(self, duration_s: float) -> None:
         self.twin.step(duration_s)
