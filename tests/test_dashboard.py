@@ -283,3 +283,21 @@ def test_the_scene_stream_sends_a_pose_only_once_it_moved_a_visible_amount():
     tilt = np.array([math.cos(1e-3 / 2), math.sin(1e-3 / 2), 0.0, 0.0])  # 1 mrad about x
     sync.show_poses([("vehicle", np.array([3 * step, 0.0, 1.0]), tilt)])
     assert h.sets == 6 and np.allclose(h.wxyz, tilt)
+
+
+def test_manual_flight_steps_whole_controller_periods():
+    """The live loop advances the manual driver by multiples of its quantum: the flight controller's
+    5 ms with a flight loop (each compiled run ends at a controller tick), the physics step without."""
+    from aersom_twin.dashboard.runtime import ManualDriver
+
+    flying = LiveSetup(PAPER_ROBOT, default_scene=False).make_twin()
+    assert ManualDriver(flying).quantum_s == 1.0 / PAPER_ROBOT.flight_control.rate_hz
+    assert ManualDriver(types.SimpleNamespace(flight=None)).quantum_s == 0.0
+    live = LiveTwin(lambda: flying, battery=_battery())
+    live._resync()
+    t0 = flying.time_s
+    for _ in range(5):
+        time.sleep(0.012)
+        live._tick()
+    periods = (flying.time_s - t0) / ManualDriver(flying).quantum_s
+    assert periods >= 2 and abs(periods - round(periods)) < 1e-6
