@@ -1,5 +1,5 @@
-"""What several test files share: the repository root, a polling helper and the protobuf check of
-a recorded message.
+"""What several test files share: the repository root, a polling helper, an in-process dashboard on
+temporary folders and the protobuf check of a recorded message.
 
 Test modules import them by name (``from conftest import ROOT, wait_until``): pytest puts this
 directory on ``sys.path`` for the rootless test files.
@@ -7,8 +7,9 @@ directory on ``sys.path`` for the rootless test files.
 
 from __future__ import annotations
 
+import contextlib
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -28,6 +29,26 @@ def wait_until(predicate: Callable[[], T], timeout_s: float, what: str, *, inter
         if time.monotonic() >= deadline:
             raise AssertionError(f"timed out after {timeout_s:g} s waiting for {what}")
         time.sleep(interval_s)
+
+
+@contextlib.contextmanager
+def serve_dashboard(root: Path, **config: Any) -> Iterator[Any]:
+    """A ``Dashboard`` on a free port, its missions and recordings in ``root/missions`` and
+    ``root/recordings`` (made here when missing), without the default scene; stopped on exit.
+    ``config``: further ``ServeConfig`` fields."""
+    from aersom_twin.dashboard.app import Dashboard
+    from aersom_twin.dashboard.browser import free_port
+    from aersom_twin.dashboard.config import ServeConfig
+
+    for sub in ("missions", "recordings"):
+        (root / sub).mkdir(parents=True, exist_ok=True)
+    cfg = ServeConfig(port=free_port(), missions_dir=root / "missions", recordings_dir=root / "recordings",
+                      default_scene=False, **config)
+    d = Dashboard(cfg)
+    try:
+        yield d
+    finally:
+        d.stop()
 
 
 def parse_with_file_schema(m: Any) -> Any:

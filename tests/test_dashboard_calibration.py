@@ -15,15 +15,12 @@ from mcap.writer import Writer
 from viser import _messages as vm
 
 from aersom_twin.dashboard.access import Role
-from aersom_twin.dashboard.app import Dashboard
-from aersom_twin.dashboard.browser import free_port
-from aersom_twin.dashboard.config import ServeConfig
 from aersom_twin.dashboard.errors import UserError
 from aersom_twin.params import PAPER_ROBOT
 from aersom_twin.params_file import load_params, parse_params
 from aersom_twin.recording.replay import run_mission
 
-from conftest import wait_until
+from conftest import serve_dashboard, wait_until
 
 MASS = "vehicle.total_mass_kg"
 TRUE_MASS_KG = round(PAPER_ROBOT.vehicle.total_mass_kg * 1.08, 4)  # inside the panel's +-25 % bounds
@@ -38,16 +35,8 @@ phases:
 
 @pytest.fixture(scope="module")
 def dash(tmp_path_factory):
-    root = tmp_path_factory.mktemp("dash_calib")
-    (root / "missions").mkdir()
-    (root / "recordings").mkdir()
-    cfg = ServeConfig(port=free_port(), missions_dir=root / "missions", recordings_dir=root / "recordings",
-                      default_scene=False)
-    d = Dashboard(cfg)
-    try:
+    with serve_dashboard(tmp_path_factory.mktemp("dash_calib")) as d:
         yield d
-    finally:
-        d.stop()
 
 
 @pytest.fixture(scope="module")
@@ -145,3 +134,15 @@ def test_calibration_recovers_the_mass_and_the_robot_panel_loads_it(dash, record
     cal.start(recorded, (MASS,), max_evaluations=1)
     wait_until(lambda: not cal.running, 120, "the second calibration to finish")
     assert cal.last_params != path and path.read_text() == first
+
+
+def test_a_calibration_result_never_replaces_a_file(tmp_path):
+    """``write_new`` finds the next free name (stem-1, stem-2, ...) instead of overwriting, atomically."""
+    from aersom_twin.dashboard.panels.calibration import write_new
+
+    first = write_new(tmp_path / "robots", "calib_x", ".yaml", "a: 1\n")
+    second = write_new(tmp_path / "robots", "calib_x", ".yaml", "a: 2\n")
+    assert (first.name, second.name) == ("calib_x.yaml", "calib_x-1.yaml")
+    assert first.read_text() == "a: 1\n" and second.read_text() == "a: 2\n"
+    # and no temporaries left beside them
+    assert sorted(p.name for p in (tmp_path / "robots").iterdir()) == ["calib_x-1.yaml", "calib_x.yaml"]

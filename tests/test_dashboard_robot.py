@@ -10,13 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from aersom_twin.dashboard.app import Dashboard
-from aersom_twin.dashboard.browser import free_port
-from aersom_twin.dashboard.config import ServeConfig
 from aersom_twin.dashboard.errors import UserError
 from aersom_twin.params import PAPER_ROBOT
 
-from conftest import wait_until
+from conftest import serve_dashboard, wait_until
 
 HEAVY_KG = 9.5
 SHORT_MISSION = """mission: short_hover
@@ -35,13 +32,8 @@ def dash(tmp_path_factory):
     (root / "missions" / "a_short.yaml").write_text(SHORT_MISSION)
     (robots / "heavy.yaml").write_text(f"vehicle: {{total_mass_kg: {HEAVY_KG}}}\n")
     (robots / "bad.yaml").write_text("vehicle: {total_mass_kgs: 9.0}\n")
-    cfg = ServeConfig(port=free_port(), missions_dir=root / "missions", recordings_dir=root / "recordings",
-                      default_scene=False)
-    d = Dashboard(cfg)
-    try:
+    with serve_dashboard(root) as d:
         yield d
-    finally:
-        d.stop()
 
 
 def hover_omega_sq(dash, settle_s: float = 3.0, window_s: float = 1.0) -> float:

@@ -17,16 +17,13 @@ import pytest
 import yaml
 
 import aersom_twin.dashboard.ghost as ghost_mod
-from aersom_twin.dashboard.app import Dashboard
-from aersom_twin.dashboard.browser import free_port
-from aersom_twin.dashboard.config import ServeConfig
 from aersom_twin.dashboard.errors import UserError
 from aersom_twin.dashboard.panels.missions import MissionPanel
 from aersom_twin.mission import load_mission
 from aersom_twin.perception import ContactTarget
 from aersom_twin.recording import Recording
 
-from conftest import wait_until
+from conftest import serve_dashboard, wait_until
 
 SHORT_MISSION = """mission: short_hover
 robot: {mount: flying, start: {position_m: [0, 0, 1.4]}}
@@ -55,16 +52,10 @@ def curved_patch_xyz(center, n: int = 50, size_m: float = 0.6, seed: int = 0) ->
 def dash(tmp_path_factory):
     root = tmp_path_factory.mktemp("dash")
     (root / "missions").mkdir()
-    (root / "recordings").mkdir()
     (root / "missions" / "a_short.yaml").write_text(SHORT_MISSION)
     (root / "missions" / "z_broken.yaml").write_text(BROKEN_MISSION)
-    cfg = ServeConfig(port=free_port(), missions_dir=root / "missions", recordings_dir=root / "recordings",
-                      default_scene=False, max_upload_bytes=64 * 1024)
-    d = Dashboard(cfg)
-    try:
+    with serve_dashboard(root, max_upload_bytes=64 * 1024) as d:
         yield d
-    finally:
-        d.stop()
 
 
 def test_bad_inputs_are_refused_and_the_twin_keeps_running(dash, tmp_path):

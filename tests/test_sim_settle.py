@@ -17,13 +17,12 @@ P0 = (0.0, 0.0, 1.5)
 
 
 def _twin(aerodynamics: bool = True, settle: bool = True):
+    """A hovering twin with the paper's flight controller and what ``settle_in_air`` found (None:
+    nothing, or not asked)."""
     cfg = TwinConfig(robot=PAPER_ROBOT, p_IB0_m=P0, aerodynamics=aerodynamics)
-    flight = FlightController(FlightControllerConfig.for_robot(PAPER_ROBOT))
-    if settle:
-        return build_twin(cfg, seed=3, flight=flight)
-    twin = build_twin(cfg, seed=3)  # no loop at build: nothing to settle
-    twin.set_loops(flight=flight)
-    return twin
+    twin = build_twin(cfg, seed=3)  # no loop at build: build_twin has nothing to settle
+    twin.set_loops(flight=FlightController(FlightControllerConfig.for_robot(PAPER_ROBOT)))
+    return twin, (twin.settle_in_air() if settle else None)
 
 
 def _fly(twin, seconds: float) -> tuple[np.ndarray, np.ndarray]:
@@ -37,9 +36,12 @@ def _fly(twin, seconds: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def test_the_observer_starts_where_it_converges_and_the_start_transient_is_gone():
-    settled = _twin()
+    settled, found = _twin()
     assert settled.time_s == 0.0
-    F_I, tau_B = (np.array(x) for x in settled.flight.estimator._preset)  # consumed by the first update
+    F_I, tau_B = found.force_I_n, found.torque_B_nm
+    assert settled.flight.estimator._preset == (F_I.tolist(), tau_B.tolist())  # consumed by the first update
+    assert np.max(np.abs(found.residual_hold)) < 0.01  # what the stand still held in the last round
+    assert np.allclose(settled.omega, found.rotor_speed_rad_s)
     tilt, torque = _fly(settled, 5.0)
     mean_tau = torque.mean(0)
     assert 0.2 < np.linalg.norm(mean_tau) < 1.0  # the rotors' wake on the arm and the tool: tenths of a N m
@@ -47,22 +49,22 @@ def test_the_observer_starts_where_it_converges_and_the_start_transient_is_gone(
     assert np.linalg.norm(F_I) < 1.5  # the wake's push down and the rest: a small force
     # the same start with the air switched on at t = 0: the observer climbs from zero and the
     # paper's soft attitude gains let the wake tip the robot meanwhile
-    bare_tilt, bare_torque = _fly(_twin(settle=False), 5.0)
+    bare_tilt, bare_torque = _fly(_twin(settle=False)[0], 5.0)
     assert np.linalg.norm(bare_torque[0]) < 0.05
     assert bare_tilt[:600].mean() > 2.0 * tilt[:600].mean() and bare_tilt.max() > 10.0
 
 
 def test_the_settled_start_is_seeded_and_leaves_vacuum_alone():
-    a, b = _twin(), _twin()
+    (a, found_a), (b, found_b) = _twin(), _twin()
     assert a.flight.estimator._preset == b.flight.estimator._preset
-    assert np.array_equal(a.omega, b.omega)
-    vac = _twin(aerodynamics=False)
-    assert vac.flight.estimator._preset is None
+    assert np.array_equal(found_a.torque_B_nm, found_b.torque_B_nm) and np.array_equal(a.omega, b.omega)
+    vac, found = _twin(aerodynamics=False)
+    assert found is None and vac.flight.estimator._preset is None
     assert np.array_equal(vac.omega, vac.hover_rotor_speeds())
 
 
 def test_settling_refuses_a_twin_already_flying():
-    twin = _twin()
+    twin, _ = _twin()
     twin.step(0.01)
     with pytest.raises(RuntimeError, match="right after reset"):
         twin.settle_in_air()
@@ -76,12 +78,17 @@ def test_a_preset_observer_holds_its_estimate_at_rest():
     F, T = np.array([0.2, -0.3, 0.4]), np.array([0.05, 0.3, -0.1])
     est.preset(F, T)
     zero, eye = np.zeros(3), np.eye(3)
-    for _ in range(400):
-        W_hat = est.wrench_B
-        W_c = np.concatenate([[0.0, 0.0, m * GRAVITY_M_S2], zero]) - W_hat
-        est.update(0.005, zero, eye, zero, W_c, np.zeros(6))
+
+    def hold_at_rest() -> None:
+        for _ in range(400):
+            W_c = np.concatenate([[0.0, 0.0, m * GRAVITY_M_S2], zero]) - est.wrench_B
+            est.update(0.005, zero, eye, zero, W_c, np.zeros(6))
+
+    hold_at_rest()
     assert np.allclose(est.force_I, F) and np.allclose(est.wrench_B[3:], T)
     est.reset()
     assert est._preset is None
+    hold_at_rest()
+    assert np.allclose(est.wrench_B, 0.0)
     with pytest.raises(ValueError, match="finite"):
         est.preset(np.array([np.nan, 0, 0]), zero)

@@ -270,12 +270,7 @@ def _data_item(source: str, path: str, d: object, spec_dir: Path) -> DataItem:
     own = schema == "aersom.State"
     rec = Recording.open(rec_path) if (own or "mission" not in d) else None
     if "mission" in d:
-        mpath = Path(str(d["mission"]))
-        mpath = mpath if mpath.is_absolute() else spec_dir / mpath
-        try:
-            text = mpath.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise _err(source, f"{path}.mission", f"{mpath}: cannot read it ({exc.strerror or exc})") from None
+        text, mpath = _mission_file(source, path, d["mission"], spec_dir)
         msource, mdir = str(mpath), str(mpath.parent)
     else:
         text = rec.mission_yaml if rec is not None else ""
@@ -288,7 +283,7 @@ def _data_item(source: str, path: str, d: object, spec_dir: Path) -> DataItem:
     elif rec is not None and rec.run_info:
         seed = rec.seed
     else:
-        seed = int(mission_data(text, msource).get("seed", 0) or 0)
+        seed = _mission_seed(text, msource)
     return DataItem(recording=str(rec_path), mission_text=text, mission_source=msource, mission_base_dir=mdir,
                     seed=seed, topic=topic_used, frame=frame, own=own)
 
@@ -299,6 +294,21 @@ def _seed(source: str, path: str, v: object) -> int:
     return int(v)
 
 
+def _mission_seed(text: str, msource: str) -> int:
+    """The seed a mission file names (0 when it names none)."""
+    return int(mission_data(text, msource).get("seed", 0) or 0)
+
+
+def _mission_file(source: str, path: str, value: object, spec_dir: Path) -> tuple[str, Path]:
+    """The text of the mission file ``value`` names (relative to the spec's folder) and its path."""
+    mpath = Path(str(value))
+    mpath = mpath if mpath.is_absolute() else spec_dir / mpath
+    try:
+        return mpath.read_text(encoding="utf-8"), mpath
+    except OSError as exc:
+        raise _err(source, f"{path}.mission", f"{mpath}: cannot read it ({exc.strerror or exc})") from None
+
+
 def _mission_item(source: str, path: str, d: dict, spec_dir: Path) -> DataItem:
     """A data item without a recording: the mission the candidates fly (statistics with given values)."""
     if "mission" not in d:
@@ -307,15 +317,9 @@ def _mission_item(source: str, path: str, d: dict, spec_dir: Path) -> DataItem:
     for k in ("topic", "frame"):
         if k in d:
             raise _err(source, f"{path}.{k}", "only with a recording")
-    mpath = Path(str(d["mission"]))
-    mpath = mpath if mpath.is_absolute() else spec_dir / mpath
-    try:
-        text = mpath.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise _err(source, f"{path}.mission", f"{mpath}: cannot read it ({exc.strerror or exc})") from None
+    text, mpath = _mission_file(source, path, d["mission"], spec_dir)
     msource = str(mpath)
-    seed = (_seed(source, f"{path}.seed", d["seed"]) if "seed" in d
-            else int(mission_data(text, msource).get("seed", 0) or 0))
+    seed = _seed(source, f"{path}.seed", d["seed"]) if "seed" in d else _mission_seed(text, msource)
     return DataItem(recording=None, mission_text=text, mission_source=msource, mission_base_dir=str(mpath.parent),
                     seed=seed, topic=None, frame="vehicle", own=False)
 

@@ -312,8 +312,12 @@ def passed(report: dict) -> bool:
 def render(report: dict) -> str:
     rows = report["rows"]
     head = ("experiment", "quantity", "unit", "paper", "twin", "agrees", "split")
-    cells = [[str(r[k]) if k not in ("agrees", "split") else ("yes" if r["agrees"] else "NO") if k == "agrees"
-              else split_of(r) for k in head] for r in rows]
+    def cell(r: dict, k: str) -> str:
+        if k == "agrees":
+            return "yes" if r["agrees"] else "NO"
+        return split_of(r) if k == "split" else str(r[k])
+
+    cells = [[cell(r, k) for k in head] for r in rows]
     w = [max([len(head[i])] + [len(c[i]) for c in cells]) for i in range(len(head))]
     w[1] = min(w[1], 90)
     lines = [f"The paper beside the twin (seeds {report['seeds'][0]}..{report['seeds'][-1]}): "

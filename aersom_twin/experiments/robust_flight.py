@@ -82,10 +82,9 @@ def fly(schedule: RobustFlightSchedule, controller_config: FlightControllerConfi
     ``ctrl`` = the controller log (200 Hz: wrench_e_hat_B, e_p_B, ...), ``wall_s``, ``diverged``."""
     cap = int(schedule.duration_s * controller_config.rate_hz) + 10
     ctrl = FlightController(replace(controller_config, log_capacity=cap))
+    # with the loop at build, build_twin settles the start in air (nothing to settle in vacuum)
     twin = build_twin(TwinConfig(robot=robot, p_IB0_m=tuple(schedule.start_point_I_m), aerodynamics=aerodynamics),
-                      seed=seed)
-    twin.set_loops(flight=ctrl)
-    twin.settle_in_air()  # no-op in vacuum
+                      seed=seed, flight=ctrl)
     ref = FlightReference(p_IB_d=schedule.hover_point_I_m.copy())
     twin.set_flight_reference(ref)
     for pull in schedule.pulls:

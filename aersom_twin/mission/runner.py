@@ -228,8 +228,7 @@ class MissionRunner:
             flight = self._flight_factory() if flying else None
             arm = self._arm_factory(self.seed) if rb.arm == "soft" else None
             twin.set_loops(flight=flight, arm=arm)
-            if flying:
-                twin.settle_in_air()  # in air: start in steady air (no-op in vacuum)
+            twin.settle_in_air()  # in air: start in steady air (no-op in vacuum and on the stand)
             self.flight = flight
             self._pending_dist = sorted(expand_disturbances(m, self.seed, self.robot), key=lambda d: d[1].start_s)
             for _, d in self._pending_dist:

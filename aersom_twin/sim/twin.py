@@ -338,7 +338,7 @@ class Twin:
         """Start hovering in steady air, as after a takeoff much longer than the flight controller's
         observer takes to converge (K_e 0.25 /s: 4 s), not with the air switched on at t = 0. In air the
         rotors' wake pushes on the arm and the tool from the first step (0.3 N m on the paper's robot
-        hovering at eta = 0), which the observer would take back only over ~10 s, the paper's attitude
+        hovering at eta = 0), which the observer would take back only over ~30 s, the paper's attitude
         gains tilting the robot meanwhile.
 
         Each round restarts the twin as it was reset, welds the vehicle to the stand where it is,
@@ -363,6 +363,7 @@ class Twin:
         kwargs = dict(self._reset_kwargs)
         held = (self.command, self.flight_reference, self.arm_target_S0_m)
         ticks = max(2, int(round(hold_s * flight.rate_hz)))
+        first_averaged = ticks // 2
         F_I, tau_B = np.zeros(3), np.zeros(3)
         for _ in range(rounds):
             self._restart(kwargs, held, flight, None)
@@ -371,11 +372,10 @@ class Twin:
             hold, omega = np.zeros(6), np.zeros(6)
             for i in range(ticks):
                 self.step(1.0 / flight.rate_hz, observe=False)
-                if 2 * i >= ticks:
+                if i >= first_averaged:
                     hold += self._stand_wrench()
                     omega += self.omega
-            n = ticks - (ticks + 1) // 2
-            hold, omega = hold / n, omega / n
+            hold, omega = hold / (ticks - first_averaged), omega / (ticks - first_averaged)
             F_I, tau_B = F_I - hold[:3], tau_B - hold[3:]
         kwargs["rotor_speed_rad_s"] = omega
         self._restart(kwargs, held, flight, arm)

@@ -19,7 +19,6 @@ import logging
 import math
 import os
 import re
-import tempfile
 import threading
 import time
 from dataclasses import dataclass
@@ -33,6 +32,7 @@ from aersom_twin.calibrate import CalibrationCancelled, CalibrationResult, Calib
 from aersom_twin.calibrate import parse_spec as parse_calibration_spec
 from aersom_twin.calibrate.report import params_text, plot, report
 from aersom_twin.calibrate.spec import base_value
+from aersom_twin.dashboard.contact_mission import write_new_file
 from aersom_twin.dashboard.errors import UserError
 from aersom_twin.dashboard.markdown import md_code, md_text
 from aersom_twin.params import RobotParams
@@ -78,25 +78,18 @@ _NAME_UNSAFE = re.compile(r"[^A-Za-z0-9_.-]+")
 
 
 def write_new(folder: Path, stem: str, suffix: str, text: str) -> Path:
-    """``text`` as a new file ``folder/stem{suffix}`` (``stem-1``, ``-2``, ... when taken): written to
-    a temporary file, fsynced and hard-linked to the name, which fails rather than replace a file."""
+    """``text`` as a new file ``folder/stem{suffix}`` (``stem-1``, ``-2``, ... when taken), each try
+    ``contact_mission.write_new_file``'s atomic, never-overwriting write."""
     folder.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{stem}.", suffix=".tmp", dir=folder)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        for k in range(1000):
-            path = folder / f"{stem}{'' if k == 0 else f'-{k}'}{suffix}"
-            try:
-                os.link(tmp, path)
-                return path
-            except FileExistsError:
-                continue
-        raise OSError(f"{folder}: no free name for {stem}{suffix}")
-    finally:
-        os.unlink(tmp)
+    data = text.encode("utf-8")
+    for k in range(1000):
+        path = folder / f"{stem}{'' if k == 0 else f'-{k}'}{suffix}"
+        try:
+            write_new_file(path, data)
+            return path
+        except FileExistsError:
+            continue
+    raise OSError(f"{folder}: no free name for {stem}{suffix}")
 
 
 def report_markdown(spec: CalibrationSpec, result: CalibrationResult, recording: str, params_path: Path | None) -> str:
