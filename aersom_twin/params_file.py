@@ -23,6 +23,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import re
 import reprlib
 import types
 import typing
@@ -125,6 +126,9 @@ _REPR = reprlib.Repr()
 _REPR.maxlevel, _REPR.maxlist, _REPR.maxdict, _REPR.maxstring, _REPR.maxother = 2, 4, 4, 60, 60
 
 
+_YAML_EXPONENT_TEXT = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE]\d+")  # what YAML 1.1 leaves a string
+
+
 def _short(value: object) -> str:
     """A bounded repr: a nested or aliased value never prints more than a line."""
     text = _REPR.repr(value)
@@ -137,7 +141,10 @@ def _number(source: str, key_path: str, value: object, default: float | int, rng
         value = -math.inf if value.strip().startswith("-") else math.inf  # how JSON output writes infinity
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         kind = "an integer" if want_int else "a number"
-        raise _fail(source, key_path, f"must be {kind}, got {_short(value)}")
+        hint = ""
+        if isinstance(value, str) and _YAML_EXPONENT_TEXT.fullmatch(value.strip()):
+            hint = " (YAML reads an exponent without its sign as text: write 1.0e+9, not 1.0e9)"
+        raise _fail(source, key_path, f"must be {kind}, got {_short(value)}{hint}")
     if want_int and not isinstance(value, int):
         raise _fail(source, key_path, f"must be an integer, got {_short(value)}")
     if isinstance(value, int) and abs(value) > 10**15:

@@ -140,7 +140,10 @@ class Soak:
             sp.stop()
             shutil.rmtree(self.root, ignore_errors=True)
             if self.args.server_log is not None:  # the whole log: a traceback's last line rarely says where
-                Path(self.args.server_log).write_text(log)
+                try:
+                    Path(self.args.server_log).write_text(log)
+                except OSError as exc:  # an hour's figures are not lost to a bad log path
+                    self.errors.append(f"--server-log {self.args.server_log}: cannot write it ({exc.strerror or exc})")
         for block in log.split("Traceback (most recent call last)")[1:]:
             self.errors.append("server traceback: " + block.strip().splitlines()[-1][:200])
         return self._report()
@@ -254,6 +257,8 @@ def main() -> int:
     p.add_argument("--json", action="store_true")
     p.add_argument("--server-log", type=Path, default=None, metavar="FILE", help="keep the server's whole log here")
     args = p.parse_args()
+    if args.server_log is not None and not args.server_log.parent.resolve().is_dir():
+        p.error(f"--server-log {args.server_log}: no folder {args.server_log.parent}")  # before an hour is spent
     report = Soak(args).run()
     if args.json:
         print(json.dumps(report, allow_nan=True))

@@ -72,6 +72,8 @@ def test_every_paper_value_lies_inside_its_declared_range():
         ("vehicles: {total_mass_kg: 9}", "vehicles: unknown section"),
         ("vehicle: {mass_kg: 9}", "vehicle.mass_kg: unknown field"),
         ("vehicle: {total_mass_kg: heavy}", "vehicle.total_mass_kg: must be a number, got 'heavy'"),
+        ("aero: {ceiling_k1: 1.0e9}", "aero.ceiling_k1: must be a number, got '1.0e9' (YAML reads an exponent "
+                                      "without its sign as text: write 1.0e+9"),
         ("vehicle: {total_mass_kg: -1}", "vehicle.total_mass_kg: -1 is outside the allowed range [0.5, 100]"),
         ("vehicle: {motor_time_constant_s: 0}",
          "vehicle.motor_time_constant_s: 0 is outside the allowed range (0, inf]"),
