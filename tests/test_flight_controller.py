@@ -7,6 +7,7 @@ at 1 kHz; the controller runs at 200 Hz on the plant's pose, optionally with noi
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -242,10 +243,51 @@ def test_bad_input_is_rejected():
     )
     with pytest.raises(ValueError, match="non-finite"):
         ctrl.update(s, FlightReference(p_IB_d=HOVER))
+    bad_eta = Sensors(
+        t_s=0.0, mocap=VehiclePose(p_IB=HOVER.copy(), R_IB=np.eye(3), v_IB=np.zeros(3), omega_B=np.zeros(3)),
+        rotor_speed_rad_s=np.zeros(6), eta_rad=math.nan, eta_rate_rad_s=0.0, chamber_pressure_kpa=np.zeros(3),
+        chamber_length_m=np.full(3, 0.165), p_S0S1_m=np.zeros(3), jammed=True,
+    )
+    with pytest.raises(ValueError, match="eta_rad must be finite"):
+        ctrl.update(bad_eta, FlightReference(p_IB_d=HOVER))
     with pytest.raises(ValueError, match="kp_diag"):
         FlightControllerConfig(kp_diag=(1.0, 2.0))
     with pytest.raises(ValueError, match="wrench_source"):
         FlightControllerConfig(wrench_source="magic")
+
+
+def test_a_rejected_pose_leaves_the_controller_as_it_was():
+    """The compiled update checks its inputs before it touches the state: after a NaN pose is
+    refused, the controller goes on exactly as one that never saw it."""
+    plant_a, plant_b = Plant(HOVER + 0.05), Plant(HOVER + 0.05)
+    a, b = FlightController(), FlightController()
+    ref = FlightReference(p_IB_d=HOVER)
+    fly(plant_a, a, ref, 0.5)
+    fly(plant_b, b, ref, 0.5)
+    good = plant_b.sensors()
+    nan_pose = VehiclePose(p_IB=np.array([np.nan, 0.0, 1.5]), R_IB=np.eye(3), v_IB=np.zeros(3), omega_B=np.zeros(3))
+    with pytest.raises(ValueError, match="non-finite motion-capture pose"):
+        b.update(dataclasses.replace(good, mocap=nan_pose), ref)
+    assert np.array_equal(a.update(plant_a.sensors(), ref), b.update(good, ref))
+    assert np.array_equal(a.estimator.wrench_B, b.estimator.wrench_B)
+
+
+@pytest.mark.parametrize("variant", [
+    dict(wrench_source="command"), dict(use_estimator=False), dict(coupling_dynamic_terms=False),
+    dict(twist_filter_tau_s=0.0, actuator_bias_tau_s=0.0),
+])
+def test_every_variant_of_the_law_holds_hover(variant):
+    """The ablations of experiment robust-flight run the same compiled law with branches switched:
+    each still brings a 5 cm offset back to the hover point, rotor speeds within limits. (Without
+    the coupling model at all, the arm's weight torque is left to the observer, and the paper's soft
+    attitude gains tip this plant over before it has converged: that ablation is not a hover.)"""
+    plant = Plant(HOVER + np.array([0.05, -0.03, 0.02]))
+    ctrl = FlightController(FlightControllerConfig(**variant))
+    vp = PAPER_ROBOT.vehicle
+    fly(plant, ctrl, FlightReference(p_IB_d=HOVER), 6.0)
+    assert np.linalg.norm(plant.p - HOVER) < 0.02
+    w = ctrl.last.rotor_speed_cmd_rad_s
+    assert np.all(w >= vp.rotor_speed_min_rad_s - 1e-9) and np.all(w <= vp.rotor_speed_max_rad_s + 1e-9)
 
 
 def test_log_ring_buffer_keeps_latest_in_order():

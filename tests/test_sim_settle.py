@@ -39,7 +39,7 @@ def test_the_observer_starts_where_it_converges_and_the_start_transient_is_gone(
     settled, found = _twin()
     assert settled.time_s == 0.0
     F_I, tau_B = found.force_I_n, found.torque_B_nm
-    assert settled.flight.estimator._preset == (F_I.tolist(), tau_B.tolist())  # consumed by the first update
+    assert settled.flight.estimator.pending_preset == (F_I.tolist(), tau_B.tolist())  # consumed by the first update
     assert np.max(np.abs(found.residual_hold)) < 0.01  # what the stand still held in the last round
     assert np.allclose(settled.omega, found.rotor_speed_rad_s)
     tilt, torque = _fly(settled, 5.0)
@@ -56,10 +56,10 @@ def test_the_observer_starts_where_it_converges_and_the_start_transient_is_gone(
 
 def test_the_settled_start_is_seeded_and_leaves_vacuum_alone():
     (a, found_a), (b, found_b) = _twin(), _twin()
-    assert a.flight.estimator._preset == b.flight.estimator._preset
+    assert a.flight.estimator.pending_preset == b.flight.estimator.pending_preset
     assert np.array_equal(found_a.torque_B_nm, found_b.torque_B_nm) and np.array_equal(a.omega, b.omega)
     vac, found = _twin(aerodynamics=False)
-    assert found is None and vac.flight.estimator._preset is None
+    assert found is None and vac.flight.estimator.pending_preset is None
     assert np.array_equal(vac.omega, vac.hover_rotor_speeds())
 
 
@@ -87,7 +87,7 @@ def test_a_preset_observer_holds_its_estimate_at_rest():
     hold_at_rest()
     assert np.allclose(est.force_I, F) and np.allclose(est.wrench_B[3:], T)
     est.reset()
-    assert est._preset is None
+    assert est.pending_preset is None
     hold_at_rest()
     assert np.allclose(est.wrench_B, 0.0)
     with pytest.raises(ValueError, match="finite"):

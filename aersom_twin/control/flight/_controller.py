@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aersom_twin.control.flight import _kernel as _k
 from aersom_twin.control.flight._coupling import (
-    _coupling_wrench_f,
     _manipulator_consts,
     coupling_wrench_B,
     manipulator_kinematics,
@@ -114,28 +114,39 @@ class FlightController:
         self._wsq_min = c.vehicle.rotor_speed_min_rad_s**2
         self._wsq_max = c.vehicle.rotor_speed_sq_max
         self._m = float(c.vehicle.total_mass_kg)
-        self._kpl = [float(x) for x in c.kp_diag]
-        self._kvl = [float(x) for x in c.kv_diag]
-        self._Jl = [float(x) for x in c.vehicle.inertia_B_kgm2]
-        self._mconst = _manipulator_consts(c.manipulator)
+        self._manipulator, mc = _manipulator_consts(c.manipulator)
         self._w_min = c.vehicle.rotor_speed_min_rad_s
         self._w_max = c.vehicle.rotor_speed_max_rad_s
+        self._packed = np.zeros(_k.PK_SIZE)
+        self._state = np.zeros(_k.SK_SIZE)
+        self._st = self._state[:_k.SK_EST]
         self.estimator = WrenchEstimator(
-            WrenchEstimatorConfig(ke_diag=c.ke_diag, mass_kg=self._m, inertia_B_kgm2=c.vehicle.inertia_B_kgm2)
+            WrenchEstimatorConfig(ke_diag=c.ke_diag, mass_kg=self._m, inertia_B_kgm2=c.vehicle.inertia_B_kgm2),
+            state=self._state[_k.SK_EST:], prm=self._packed[_k.PK_EST:_k.PK_MC],
         )
+        self._packed[_k.PK_MC:_k.PK_A] = mc
+        self._packed[_k.PK_A:_k.PK_A_INV] = np.asarray(self._A, dtype=float).ravel()
+        self._packed[_k.PK_A_INV:] = np.asarray(self._A_inv, dtype=float).ravel()
+        prm = self._packed[:_k.P_SIZE]
+        prm[_k.P_DT], prm[_k.P_TAU_ETA], prm[_k.P_TAU_TWIST] = self._dt, c.eta_accel_filter_tau_s, c.twist_filter_tau_s
+        prm[_k.P_TAU_BIAS], prm[_k.P_MASS], prm[_k.P_G] = c.actuator_bias_tau_s, self._m, GRAVITY_M_S2
+        prm[_k.P_TELEMETRY] = c.wrench_source == "telemetry"
+        prm[_k.P_ESTIMATOR], prm[_k.P_COUPLING] = c.use_estimator, c.use_coupling_model
+        prm[_k.P_DYNAMIC] = c.coupling_dynamic_terms
+        prm[_k.P_WSQ_MIN], prm[_k.P_WSQ_MAX] = self._wsq_min, self._wsq_max
+        prm[_k.P_KP:_k.P_KP + 6] = [float(x) for x in c.kp_diag]
+        prm[_k.P_KV:_k.P_KV + 6] = [float(x) for x in c.kv_diag]
+        prm[_k.P_J:_k.P_J + 3] = [float(x) for x in c.vehicle.inertia_B_kgm2]
+        self._out = np.zeros(_k.O_SIZE)
+        self._ref = np.zeros(_k.R_SIZE)
+        self._ref_of: FlightReference | None = None  # the reference packed in _ref
         self.log: FlightLog | None = FlightLog(c.log_capacity) if c.log_capacity > 0 else None
         self.reset()
 
     def reset(self) -> None:
         self.estimator.reset()
-        self._t_prev: float | None = None
-        self._eta_rate_prev: float | None = None
-        self._eta_accel = 0.0
-        self._W_m_prev = [0.0] * 6
-        self._W_alloc_prev = [0.0] * 6
-        self._act_bias = [0.0] * 6
-        self._v_f: list[float] | None = None
-        self._w_f: list[float] | None = None
+        self._st[:] = 0.0
+        self._ref_of = None
         self.last: FlightDiagnostics | None = None
         if self.log is not None:
             self.log.clear()
@@ -156,172 +167,60 @@ class FlightController:
         return W
 
     def update(self, sensors: Sensors, reference: FlightReference) -> np.ndarray:
-        # 3-vectors and 3x3 matrices as plain Python floats (numpy costs ~1 us per op on these)
-        c = self.config
+        # the control law runs compiled (_kernel.flight_update); only a saturated allocation (the
+        # bounded solve) comes back to Python
         pose = sensors.mocap
-        p = _floats(pose.p_IB)
-        r = _floats(pose.R_IB, flat=True)  # row-major R_IB
-        v = _floats(pose.v_IB)
-        w = _floats(pose.omega_B)
-        if not math.isfinite(sum(p) + sum(r) + sum(v) + sum(w)):  # one check: NaN/inf propagate
-            raise ValueError(f"non-finite motion-capture pose at t={sensors.t_s}")
         t = float(sensors.t_s)
-        dt = self._dt if self._t_prev is None or not t > self._t_prev else t - self._t_prev
-        self._t_prev = t
-
-        # rotary joint: encoder angle and rate, acceleration by a filtered difference
         eta, eta_rate = float(sensors.eta_rad), float(sensors.eta_rate_rad_s)
-        if self._eta_rate_prev is not None:
-            raw = (eta_rate - self._eta_rate_prev) / dt
-            a = dt / (c.eta_accel_filter_tau_s + dt)
-            self._eta_accel += a * (raw - self._eta_accel)
-        self._eta_rate_prev = eta_rate
-        if c.twist_filter_tau_s > 0:
-            if self._v_f is None:
-                self._v_f, self._w_f = v, w
-            else:
-                a_f = dt / (c.twist_filter_tau_s + dt)
-                vf, wf = self._v_f, self._w_f
-                self._v_f = [vf[i] + a_f * (v[i] - vf[i]) for i in range(3)]
-                self._w_f = [wf[i] + a_f * (w[i] - wf[i]) for i in range(3)]
-            v, w = self._v_f, self._w_f
-        w0, w1, w2 = w
-
-        # errors of Eq.FlightControl.5, in B
-        rd = _floats(reference.R_IB_d, flat=True)
-        pd = _floats(reference.p_IB_d)
-        vd = _floats(reference.v_IB_d)
-        e_pos = _rt_mul(r, p[0] - pd[0], p[1] - pd[1], p[2] - pd[2])
-        # attitude_error: 1/2 (R_d^T R - R^T R_d)^vee
-        e_att = [
-            (
-                (rd[2] * r[1] + rd[5] * r[4] + rd[8] * r[7]) - (r[2] * rd[1] + r[5] * rd[4] + r[8] * rd[7])
-            ) * 0.5,
-            (
-                (rd[0] * r[2] + rd[3] * r[5] + rd[6] * r[8]) - (r[0] * rd[2] + r[3] * rd[5] + r[6] * rd[8])
-            ) * 0.5,
-            (
-                (rd[1] * r[0] + rd[4] * r[3] + rd[7] * r[6]) - (r[1] * rd[0] + r[4] * rd[3] + r[7] * rd[6])
-            ) * 0.5,
-        ]
-        e_vel = _rt_mul(r, v[0] - vd[0], v[1] - vd[1], v[2] - vd[2])
-        wd0, wd1, wd2 = _rt_mul(r, *_r_mul(rd, *_floats(reference.omega_B_d)))
-        e_w = [w0 - wd0, w1 - wd1, w2 - wd2]
-
-        # virtual input of Eq.FlightControl.4: absolute acceleration of B (in B) and body angular acc.
-        kp, kv, m, J = self._kpl, self._kvl, self._m, self._Jl
-        ad = _rt_mul(r, *_floats(reference.a_IB_d))
-        a_star = [ad[i] - (kp[i] * e_pos[i] + kv[i] * e_vel[i]) / m for i in range(3)]
-        dd = _rt_mul(r, *_r_mul(rd, *_floats(reference.domega_B_d)))
-        dw_d = (dd[0] - (w1 * wd2 - w2 * wd1), dd[1] - (w2 * wd0 - w0 * wd2), dd[2] - (w0 * wd1 - w1 * wd0))
-        dw_star = [dw_d[i] - (kp[3 + i] * e_att[i] + kv[3 + i] * e_w[i]) / J[i] for i in range(3)]
-        g_B = [r[6] * GRAVITY_M_S2, r[7] * GRAVITY_M_S2, r[8] * GRAVITY_M_S2]
-
-        # external wrench estimate with the wrench that acted over the last period
-        if c.wrench_source == "telemetry":
-            W_c_meas = (self._A @ np.square(np.asarray(sensors.rotor_speed_rad_s, dtype=float))).tolist()
-            if c.actuator_bias_tau_s > 0 and self.last is not None:
-                a_b = dt / (c.actuator_bias_tau_s + dt)
-                ab, wa = self._act_bias, self._W_alloc_prev
-                self._act_bias = [ab[i] + a_b * (wa[i] - W_c_meas[i] - ab[i]) for i in range(6)]
-        else:
-            W_c_meas = self._W_alloc_prev
-        dynamic = c.use_coupling_model and c.coupling_dynamic_terms
-        if dynamic:
-            # W_m of Eq.FlightControl.0 at the commanded accelerations (it needs only a_star, dw_star)
-            W_m, pk = _coupling_wrench_f(eta, eta_rate, self._eta_accel, w, dw_star, a_star, g_B, self._mconst)
-            mm = self._mconst[1]
-            q0 = (w1 * pk[2] - w2 * pk[1]) + pk[3]
-            q1 = (w2 * pk[0] - w0 * pk[2]) + pk[4]
-            q2 = (w0 * pk[1] - w1 * pk[0]) + pk[5]
-            P_rel = [mm * x for x in _r_mul(r, q0, q1, q2)]
-        else:
-            P_rel = None
-            if c.use_coupling_model:
-                z = (0.0, 0.0, 0.0)
-                W_m, _ = _coupling_wrench_f(eta, 0.0, 0.0, z, z, z, g_B, self._mconst)
-            else:
-                W_m = [0.0] * 6
-        W_e_hat = self.estimator._update_f(dt, v, r, w, W_c_meas, self._W_m_prev, P_rel)  # last tick's W_m
-
-        # feedback linearization, Eq.FlightControl.3 (C t_b + m v_b' = m a_B for the linear part)
-        Jw0, Jw1, Jw2 = J[0] * w0, J[1] * w1, J[2] * w2
-        W_cmd = [
-            m * (a_star[0] + g_B[0]) - W_m[0],
-            m * (a_star[1] + g_B[1]) - W_m[1],
-            m * (a_star[2] + g_B[2]) - W_m[2],
-            J[0] * dw_star[0] + (w1 * Jw2 - w2 * Jw1) - W_m[3],
-            J[1] * dw_star[1] + (w2 * Jw0 - w0 * Jw2) - W_m[4],
-            J[2] * dw_star[2] + (w0 * Jw1 - w1 * Jw0) - W_m[5],
-        ]
-        ab = self._act_bias
-        if c.use_estimator:
-            W_cmd = [W_cmd[i] - W_e_hat[i] + ab[i] for i in range(6)]
-        else:
-            W_cmd = [W_cmd[i] + ab[i] for i in range(6)]
-        W_cmd_a = np.array(W_cmd)
-        if not math.isfinite(sum(W_cmd)):
-            raise ValueError(f"non-finite commanded wrench at t={t}: {W_cmd_a!r}")
-        # inverse allocation: exact A^-1 W inside the rotor box, else the bounded solve of Allocation
-        x = self._A_inv @ W_cmd_a
-        xl = x.tolist()
-        if min(xl) >= self._wsq_min and max(xl) <= self._wsq_max:
-            omega_sq, W_alloc, saturated = x, W_cmd_a, False
-            self._W_alloc_prev = W_cmd
-        else:
-            res = self.allocation.solve(W_cmd_a)
-            omega_sq, W_alloc, saturated = res.omega_sq, res.wrench_B, True
-            self._W_alloc_prev = np.asarray(W_alloc, dtype=float).tolist()
-        omega_cmd = np.sqrt(omega_sq)
-        if saturated:
-            omega_cmd = np.clip(omega_cmd, self._w_min, self._w_max)
-        self._W_m_prev = W_m
-
-        self.last = FlightDiagnostics(
-            t_s=t,
-            e_p_B=np.array(e_pos + e_att),
-            e_v_B=np.array(e_vel + e_w),
-            wrench_cmd_B=W_cmd_a,
-            wrench_alloc_B=W_alloc,
-            wrench_m_B=np.array(W_m),
-            wrench_e_hat_B=np.array(W_e_hat),
-            force_e_hat_I=self.estimator.force_I,
-            rotor_speed_cmd_rad_s=omega_cmd,
-            eta_accel_rad_s2=self._eta_accel,
-            saturated=saturated,
+        out, st = self._out, self._st
+        if reference is not self._ref_of:  # a FlightReference is frozen: pack each one once
+            self._ref_of = reference
+            self._ref[:] = np.concatenate([np.asarray(x, dtype=float).ravel() for x in (
+                reference.R_IB_d, reference.p_IB_d, reference.v_IB_d, reference.omega_B_d, reference.a_IB_d,
+                reference.domega_B_d)])
+        code = _k.flight_update(
+            self._state, self._packed, _f64(pose.p_IB), _f64(pose.R_IB), _f64(pose.v_IB), _f64(pose.omega_B), t, eta,
+            eta_rate, _f64(sensors.rotor_speed_rad_s), self._ref, out,
         )
+        o = out.copy()
+        W_cmd = o[_k.O_W_CMD:_k.O_W_CMD + 6]
+        if code == _k.OK:
+            omega_cmd, W_alloc, saturated = o[_k.O_OMEGA:], W_cmd, False
+        elif code == _k.SATURATED:
+            res = self.allocation.solve(W_cmd)
+            W_alloc, saturated = res.wrench_B, True
+            st[_k.S_W_ALLOC_PREV:_k.S_W_ALLOC_PREV + 6] = W_alloc
+            omega_cmd = np.clip(np.sqrt(res.omega_sq), self._w_min, self._w_max)
+        elif code == _k.BAD_POSE:
+            raise ValueError(f"non-finite motion-capture pose at t={sensors.t_s}")
+        elif code == _k.BAD_JOINT:
+            manipulator_kinematics(eta, eta_rate, float(st[_k.S_ETA_ACCEL]), self._manipulator)  # names the input
+            raise ValueError(f"non-finite rotary joint state at t={t}")
+        else:
+            raise ValueError(f"non-finite commanded wrench at t={t}: {W_cmd!r}")
+        # a frozen dataclass's __init__ sets each field through object.__setattr__ (~2 us at 200 Hz)
+        d = object.__new__(FlightDiagnostics)
+        d.__dict__.update(
+            t_s=t, e_p_B=o[_k.O_E_POS:_k.O_E_POS + 6], e_v_B=o[_k.O_E_VEL:_k.O_E_VEL + 6], wrench_cmd_B=W_cmd,
+            wrench_alloc_B=W_alloc, wrench_m_B=o[_k.O_W_M:_k.O_W_M + 6],
+            wrench_e_hat_B=o[_k.O_W_E_HAT:_k.O_W_E_HAT + 6],
+            force_e_hat_I=self.estimator.state[_k.E_F_I:_k.E_F_I + 3].copy(), rotor_speed_cmd_rad_s=omega_cmd,
+            eta_accel_rad_s2=float(st[_k.S_ETA_ACCEL]), saturated=saturated,
+        )
+        self.last = d
         if self.log is not None:
-            self.log.append(self.last)
+            self.log.append(d)
         return omega_cmd
 
 
 _F64 = np.dtype(np.float64)  # builtin dtypes are singletons (an ``is`` test; else the slow path)
 
 
-def _floats(x, flat: bool = False) -> list[float]:
-    """A numpy array (or sequence) as a flat list of Python floats."""
-    if type(x) is np.ndarray and x.dtype is _F64:
-        return x.ravel().tolist() if flat else x.tolist()
-    a = np.asarray(x, dtype=float)
-    return a.ravel().tolist() if flat else a.tolist()
-
-
-def _rt_mul(r, x0: float, x1: float, x2: float) -> list[float]:
-    """R^T x for row-major R (9 floats)."""
-    return [
-        r[0] * x0 + r[3] * x1 + r[6] * x2,
-        r[1] * x0 + r[4] * x1 + r[7] * x2,
-        r[2] * x0 + r[5] * x1 + r[8] * x2,
-    ]
-
-
-def _r_mul(r, x0: float, x1: float, x2: float) -> list[float]:
-    """R x for row-major R (9 floats)."""
-    return [
-        r[0] * x0 + r[1] * x1 + r[2] * x2,
-        r[3] * x0 + r[4] * x1 + r[5] * x2,
-        r[6] * x0 + r[7] * x1 + r[8] * x2,
-    ]
+def _f64(x) -> np.ndarray:
+    """``x`` itself when a C-contiguous float64 array (the usual case), else such a copy."""
+    if type(x) is np.ndarray and x.dtype is _F64 and x.flags.c_contiguous:
+        return x
+    return np.ascontiguousarray(x, dtype=float)
 
 
 __all__ = ["FlightController", "FlightControllerConfig"]

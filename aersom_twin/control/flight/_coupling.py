@@ -24,6 +24,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from aersom_twin.control.flight import _kernel as _k
 from aersom_twin.control.flight._fast import cross
 from aersom_twin.params import PAPER_ROBOT, ManipulatorParams
 
@@ -111,56 +112,29 @@ def coupling_wrench_B(
 
 
 def _manipulator_consts(params: ManipulatorParams) -> tuple:
-    """The constants of ``params`` that ``_coupling_wrench_f`` needs, as plain floats (computed once
-    per controller: hashing the params for an lru_cache costs ~1 us per call)."""
-    def floats(v) -> tuple[float, float, float]:
-        return tuple(float(x) for x in v)
-
-    return (params, float(params.mass_kg), floats(params.com_M_m), floats(params.p_BM_m), floats(params.inertia_kgm2))
+    """(``params``, the ``_kernel.M_*`` constants of ``params`` (10,)) for ``_coupling_wrench_f`` and
+    the compiled flight update (computed once per controller)."""
+    mc = np.zeros(_k.M_SIZE)
+    mc[_k.M_MASS] = float(params.mass_kg)
+    mc[_k.M_COM:_k.M_COM + 3] = [float(x) for x in params.com_M_m]
+    mc[_k.M_P_BM:_k.M_P_BM + 3] = [float(x) for x in params.p_BM_m]
+    mc[_k.M_J:_k.M_J + 3] = [float(x) for x in params.inertia_kgm2]
+    return params, mc
 
 
 def _coupling_wrench_f(
     eta_rad: float, de: float, dde: float, w, dw, a, g, consts: tuple
 ) -> tuple[list[float], list[float]]:
-    """``manipulator_kinematics`` + ``coupling_wrench_B`` on plain floats (the 200 Hz loop): w, dw,
-    a, g sequences of 3 floats; ``consts`` from ``_manipulator_consts``. Returns (W_m as 6 floats,
-    [p_cm_B, dp_cm_B] as 6 floats)."""
-    params, m, (cm0, cm1, cm2), (b0, b1, b2), (Jx, Jy, Jz) = consts
+    """``manipulator_kinematics`` + ``coupling_wrench_B`` through the compiled 200 Hz arithmetic
+    (``_kernel.coupling_wrench``): w, dw, a, g sequences of 3 floats; ``consts`` from
+    ``_manipulator_consts``. Returns (W_m as 6 floats, [p_cm_B, dp_cm_B] as 6 floats)."""
+    params, mc = consts
     if not (math.isfinite(eta_rad) and math.isfinite(de) and math.isfinite(dde)):
         manipulator_kinematics(eta_rad, de, dde, params)  # raises the ValueError naming the input
-    c, s = math.cos(eta_rad), math.sin(eta_rad)
-    # r = R_y(eta) com_M; p = p_BM + r; dp = de e_y x r; ddp = dde e_y x r + de^2 e_y x e_y x r
-    r0, r1, r2 = c * cm0 + s * cm2, cm1, -s * cm0 + c * cm2
-    p0, p1, p2 = b0 + r0, b1 + r1, b2 + r2
-    de2 = de * de
-    dp0, dp1, dp2 = de * r2, de * 0.0, de * -r0
-    ddp0, ddp1, ddp2 = dde * r2 + de2 * -r0, dde * 0.0 + de2 * 0.0, dde * -r0 + de2 * -r2
-    w0, w1, w2 = w
-    dw0, dw1, dw2 = dw
-    # a_rel = dw x p + w x (w x p) + 2 w x dp + ddp
-    wp0, wp1, wp2 = w1 * p2 - w2 * p1, w2 * p0 - w0 * p2, w0 * p1 - w1 * p0
-    ar0 = (dw1 * p2 - dw2 * p1) + (w1 * wp2 - w2 * wp1) + 2.0 * (w1 * dp2 - w2 * dp1) + ddp0
-    ar1 = (dw2 * p0 - dw0 * p2) + (w2 * wp0 - w0 * wp2) + 2.0 * (w2 * dp0 - w0 * dp2) + ddp1
-    ar2 = (dw0 * p1 - dw1 * p0) + (w0 * wp1 - w1 * wp0) + 2.0 * (w0 * dp1 - w1 * dp0) + ddp2
-    # w_m = w + de e_y; dw_m = dw + dd_eta e_y + w x (d_eta e_y)
-    wm0, wm1, wm2 = w0, w1 + de, w2
-    dm0, dm1, dm2 = dw0 - de * w2, dw1 + dde, dw2 + de * w0
-    # J_B = R_y J_M R_y^T (J_M diagonal)
-    j00 = c * c * Jx + s * s * Jz
-    j02 = c * -s * Jx + s * c * Jz
-    j22 = s * s * Jx + c * c * Jz
-    Jd0, Jd1, Jd2 = j00 * dm0 + j02 * dm2, Jy * dm1, j02 * dm0 + j22 * dm2
-    Jm0, Jm1, Jm2 = j00 * wm0 + j02 * wm2, Jy * wm1, j02 * wm0 + j22 * wm2
-    q0, q1, q2 = a[0] + g[0] + ar0, a[1] + g[1] + ar1, a[2] + g[2] + ar2
-    W = [
-        -m * ar0,
-        -m * ar1,
-        -m * ar2,
-        -Jd0 - (wm1 * Jm2 - wm2 * Jm1) - m * (p1 * q2 - p2 * q1),
-        -Jd1 - (wm2 * Jm0 - wm0 * Jm2) - m * (p2 * q0 - p0 * q2),
-        -Jd2 - (wm0 * Jm1 - wm1 * Jm0) - m * (p0 * q1 - p1 * q0),
-    ]
-    return W, [p0, p1, p2, dp0, dp1, dp2]
+    W, pk = np.zeros(6), np.zeros(6)
+    v3 = lambda x: np.asarray(x, dtype=float).reshape(3)  # noqa: E731
+    _k.coupling_wrench(float(eta_rad), float(de), float(dde), v3(w), v3(dw), v3(a), v3(g), mc, W, pk)
+    return W.tolist(), pk.tolist()
 
 
 __all__ = ["ManipulatorKinematics", "coupling_wrench_B", "manipulator_kinematics"]

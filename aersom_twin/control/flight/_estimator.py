@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aersom_twin.control.flight import _kernel as _k
 from aersom_twin.params import GRAVITY_M_S2, PAPER_ROBOT, RobotParams
 
 
@@ -41,40 +42,27 @@ class WrenchEstimatorConfig:
 
 
 class WrenchEstimator:
-    """Momentum observer; call ``update`` once per control period with the wrenches that acted."""
+    """Momentum observer; call ``update`` once per control period with the wrenches that acted. Its
+    state is a float64 array (``_kernel.E_*``) that the compiled flight update advances in place."""
 
-    def __init__(self, config: WrenchEstimatorConfig | None = None) -> None:
+    def __init__(self, config: WrenchEstimatorConfig | None = None, *, state: np.ndarray | None = None,
+                 prm: np.ndarray | None = None) -> None:
+        """``state`` (E_SIZE,) and ``prm`` (EP_SIZE,): float64 arrays to hold the state and constants in
+        (views of a flight controller's packed arrays); new arrays when None."""
         self.config = config if config is not None else WrenchEstimatorConfig()
         c = self.config
-        self._m = float(c.mass_kg)
-        self._weight_z = self._m * GRAVITY_M_S2
-        self._ke_fl = [float(x) for x in c.ke_diag[:3]]
-        self._ke_tl = [float(x) for x in c.ke_diag[3:]]
-        self._Jl = [float(x) for x in c.inertia_B_kgm2]
+        self.prm = np.zeros(_k.EP_SIZE) if prm is None else prm
+        self.prm[_k.EP_MASS] = float(c.mass_kg)
+        self.prm[_k.EP_WEIGHT_Z] = float(c.mass_kg) * GRAVITY_M_S2
+        self.prm[_k.EP_KE:_k.EP_KE + 6] = [float(x) for x in c.ke_diag]
+        self.prm[_k.EP_J:_k.EP_J + 3] = [float(x) for x in c.inertia_B_kgm2]
+        self.state = np.zeros(_k.E_SIZE) if state is None else state
         self.reset()
 
     def reset(self) -> None:
-        # state as plain floats (3-vectors are faster as Python floats than as numpy arrays)
-        self._started = False
-        self._preset: tuple[list[float], list[float]] | None = None
-        self._lin0 = [0.0, 0.0, 0.0]
-        self._ang0 = [0.0, 0.0, 0.0]
-        self._int_lin = [0.0, 0.0, 0.0]
-        self._int_ang = [0.0, 0.0, 0.0]
-        self._F_I = [0.0, 0.0, 0.0]
-        self._tau_B = [0.0, 0.0, 0.0]
-        self._R = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]  # row-major R_IB
-
-    def _wrench_B_list(self) -> list[float]:
-        if not self._started:
-            return [0.0] * 6
-        r, f = self._R, self._F_I
-        return [
-            r[0] * f[0] + r[3] * f[1] + r[6] * f[2],
-            r[1] * f[0] + r[4] * f[1] + r[7] * f[2],
-            r[2] * f[0] + r[5] * f[1] + r[8] * f[2],
-            *self._tau_B,
-        ]
+        st = self.state
+        st[:] = 0.0
+        st[_k.E_R:_k.E_R + 9] = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)  # row-major R_IB
 
     def preset(self, force_I_n: np.ndarray, torque_B_nm: np.ndarray) -> None:
         """Start the estimate at this wrench (force (3,) in I, torque (3,) in B) from the first update
@@ -84,17 +72,30 @@ class WrenchEstimator:
         T = [float(x) for x in np.asarray(torque_B_nm, dtype=float).reshape(3)]
         if not all(map(math.isfinite, F + T)):
             raise ValueError(f"preset wrench must be finite, got {F + T!r}")
-        self._preset = (F, T)
-        self._started = False
+        st = self.state
+        st[_k.E_PRESET_F:_k.E_PRESET_F + 3] = F
+        st[_k.E_PRESET_T:_k.E_PRESET_T + 3] = T
+        st[_k.E_HAS_PRESET] = 1.0
+        st[_k.E_STARTED] = 0.0
+
+    @property
+    def pending_preset(self) -> tuple[list[float], list[float]] | None:
+        """The preset (force in I, torque in B) the next update starts from; None once consumed."""
+        st = self.state
+        if st[_k.E_HAS_PRESET] == 0.0:
+            return None
+        return st[_k.E_PRESET_F:_k.E_PRESET_F + 3].tolist(), st[_k.E_PRESET_T:_k.E_PRESET_T + 3].tolist()
 
     @property
     def wrench_B(self) -> np.ndarray:
         """Latest estimate (6,) [F_e; tau_e] in B (force rotated with the last R_IB)."""
-        return np.array(self._wrench_B_list())
+        out = np.zeros(6)
+        _k.estimate_B(self.state, out)
+        return out
 
     @property
     def force_I(self) -> np.ndarray:
-        return np.array(self._F_I)
+        return self.state[_k.E_F_I:_k.E_F_I + 3].copy()
 
     def update(
         self,
@@ -114,63 +115,15 @@ class WrenchEstimator:
         F_e exactly, so F_m (which is minus the rate of that relative momentum) drops out and no
         acceleration is needed; otherwise F_m of ``wrench_m_B`` is integrated. Returns the
         estimate (6,) in B."""
-        P = None if momentum_m_rel_I is None else np.asarray(momentum_m_rel_I, dtype=float).tolist()
-        return np.array(
-            self._update_f(
-                dt_s,
-                np.asarray(v_IB, dtype=float).tolist(),
-                np.asarray(R_IB, dtype=float).ravel().tolist(),
-                np.asarray(omega_B, dtype=float).tolist(),
-                np.asarray(wrench_c_B, dtype=float).tolist(),
-                np.asarray(wrench_m_B, dtype=float).tolist(),
-                P,
-            )
-        )
-
-    def _update_f(self, dt_s, v, r, w, Wc, Wm, P) -> list[float]:
-        """``update`` on plain floats: v, w, P lists of 3, r row-major R_IB (9), Wc/Wm lists of 6;
-        returns the estimate (6 floats) in B."""
         if not dt_s > 0.0:
             raise ValueError(f"dt_s must be positive, got {dt_s!r}")
-        m = self._m
-        if P is not None:
-            lin = [m * v[0] + P[0], m * v[1] + P[1], m * v[2] + P[2]]
-        else:
-            lin = [m * v[0], m * v[1], m * v[2]]
-        J = self._Jl
-        w0, w1, w2 = w
-        Jw0, Jw1, Jw2 = J[0] * w0, J[1] * w1, J[2] * w2
-        self._R = r
-        if not self._started:
-            self._lin0, self._ang0 = lin, [Jw0, Jw1, Jw2]
-            self._started = True
-            if self._preset is not None:
-                F, T = self._preset
-                self._preset = None
-                self._F_I, self._tau_B = F, T
-                self._int_lin = [-F[i] / self._ke_fl[i] for i in range(3)]
-                self._int_ang = [-T[i] / self._ke_tl[i] for i in range(3)]
-            return self._wrench_B_list()
-        # model part of the momentum rate (everything except W_e), with the previous estimate
-        if P is not None:
-            f0, f1, f2 = Wc[0], Wc[1], Wc[2]
-        else:
-            f0, f1, f2 = Wc[0] + Wm[0], Wc[1] + Wm[1], Wc[2] + Wm[2]
-        wz = self._weight_z
-        rl0 = r[0] * f0 + r[1] * f1 + r[2] * f2
-        rl1 = r[3] * f0 + r[4] * f1 + r[5] * f2
-        rl2 = r[6] * f0 + r[7] * f1 + r[8] * f2 - wz
-        ra0 = Wc[3] + Wm[3] - (w1 * Jw2 - w2 * Jw1)
-        ra1 = Wc[4] + Wm[4] - (w2 * Jw0 - w0 * Jw2)
-        ra2 = Wc[5] + Wm[5] - (w0 * Jw1 - w1 * Jw0)
-        F, T, il, ia = self._F_I, self._tau_B, self._int_lin, self._int_ang
-        il = [il[0] + dt_s * (rl0 + F[0]), il[1] + dt_s * (rl1 + F[1]), il[2] + dt_s * (rl2 + F[2])]
-        ia = [ia[0] + dt_s * (ra0 + T[0]), ia[1] + dt_s * (ra1 + T[1]), ia[2] + dt_s * (ra2 + T[2])]
-        self._int_lin, self._int_ang = il, ia
-        kf, kt, l0, a0 = self._ke_fl, self._ke_tl, self._lin0, self._ang0
-        self._F_I = [kf[i] * (lin[i] - l0[i] - il[i]) for i in range(3)]
-        self._tau_B = [kt[0] * (Jw0 - a0[0] - ia[0]), kt[1] * (Jw1 - a0[1] - ia[1]), kt[2] * (Jw2 - a0[2] - ia[2])]
-        return self._wrench_B_list()
+        f64 = lambda x, n: np.ascontiguousarray(x, dtype=float).reshape(n)  # noqa: E731
+        use_P = momentum_m_rel_I is not None
+        P = f64(momentum_m_rel_I, 3) if use_P else np.zeros(3)
+        out = np.zeros(6)
+        _k.estimator_update(self.state, self.prm, float(dt_s), f64(v_IB, 3), f64(R_IB, 9), f64(omega_B, 3),
+                            f64(wrench_c_B, 6), f64(wrench_m_B, 6), P, use_P, out)
+        return out
 
 
 __all__ = ["WrenchEstimator", "WrenchEstimatorConfig"]
