@@ -333,7 +333,8 @@ def build_spec(config: ModelConfig = ModelConfig(), robot: RobotParams = PAPER_R
             # the mechanical stop lies past the servo's travel: an open gripper does not sit on its stop
             f.add_joint(name=f"gripper_finger_{side}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[s, 0, 0],
                         range=[0.0, half + sp.gripper_stop_beyond_travel_m],
-                        limited=mujoco.mjtLimited.mjLIMITED_TRUE, damping=sp.gripper_finger_damping_Ns_m, armature=0.01)
+                        limited=mujoco.mjtLimited.mjLIMITED_TRUE, armature=0.01,
+                        damping=sp.gripper_finger_damping_Ns_m + sp.gripper_sync_damping_Ns_m)  # see gripper_sync
             # finger inner face at x = s*(joint + 0.003) when joint = half the opening
             _geom(
                 f,
@@ -348,10 +349,14 @@ def build_spec(config: ModelConfig = ModelConfig(), robot: RobotParams = PAPER_R
         # one servo drives both fingers through a rack and pinion: the servo acts on their mean
         # (half the opening) and the gear train is a stiff spring-damper between them (a passive
         # tendon, no constraint row: free flight then solves no constraints at all)
-        half_opening = spec.add_tendon(name="gripper_half_opening")
-        sync = spec.add_tendon(
-            name="gripper_sync", stiffness=sp.gripper_sync_stiffness_N_m, damping=sp.gripper_sync_damping_Ns_m
-        )
+        # The sync damping b (J = [1, -1]) spans two branches, so implicitfast integrates it explicitly
+        # (MuJoCo >= 4.2; 4.1 took its diagonal implicitly), which diverges here (h b J M^-1 J' ~ 3 > 2).
+        # The same damping matrix b J'J = diag(b) + b/2 J'J (sync) - 2b J_h'J_h (half opening, J_h =
+        # [1/2, 1/2]): diag(b) joins the finger joints' implicit damping, the rest (zero diagonal) is
+        # explicit and stable; this is the step MuJoCo 4.1 took with b on the sync tendon.
+        b_sync = sp.gripper_sync_damping_Ns_m
+        half_opening = spec.add_tendon(name="gripper_half_opening", damping=-2.0 * b_sync)
+        sync = spec.add_tendon(name="gripper_sync", stiffness=sp.gripper_sync_stiffness_N_m, damping=0.5 * b_sync)
         sync.springlength = [0.0, 0.0]
         for side, c in (("left", 1.0), ("right", -1.0)):
             half_opening.wrap_joint(f"gripper_finger_{side}", 0.5)
