@@ -24,6 +24,15 @@ def _zeros(n: int):
     return field(default_factory=lambda: np.zeros(n))
 
 
+def frozen_new(cls: type, **fields):
+    """A frozen dataclass ``cls`` with every field given, built without its ``__init__`` (which sets
+    each field through ``object.__setattr__``: ~4 us for a TwinState, at 200 Hz). For the classes
+    here, which have no ``__post_init__`` and no field with a default the caller leaves out."""
+    obj = object.__new__(cls)
+    obj.__dict__.update(fields)
+    return obj
+
+
 @dataclass(frozen=True, kw_only=True)
 class VehiclePose:
     """Rigid-body state of the vehicle frame B. p_IB (3,), R_IB (3, 3), v_IB (3,) in I, omega_B (3,) in B."""
@@ -197,4 +206,5 @@ __all__ = [
     "Sensors",
     "TwinState",
     "VehiclePose",
+    "frozen_new",
 ]

@@ -57,14 +57,14 @@ class LoopSchedule:
         if flight_due:
             self.next_flight_s += 1.0 / getattr(self.flight, "rate_hz", self.flight_rate_hz)
             cmd = np.asarray(self.flight.update(reading, reference), float)
-            # one sum: NaN/inf propagate into it
-            if cmd.shape != (6,) or not math.isfinite(float(cmd.sum())):
+            # one sum: NaN/inf propagate into it (Python's over 6 floats: a fifth of numpy's call)
+            if cmd.shape != (6,) or not math.isfinite(sum(cmd.tolist())):
                 raise SimulationError(f"flight loop returned invalid rotor speeds {cmd!r}")
             changes["rotor_speed_cmd_rad_s"] = cmd
         if arm_due:
             self.next_arm_s += 1.0 / getattr(self.arm, "rate_hz", self.arm_rate_hz)
             pc = np.asarray(self.arm.update(reading, p_S0S1_target_m), float)
-            if pc.shape != (3,) or not math.isfinite(float(pc.sum())):
+            if pc.shape != (3,) or not math.isfinite(sum(pc.tolist())):
                 raise SimulationError(f"arm loop returned invalid chamber pressures {pc!r}")
             changes["chamber_pressure_cmd_kpa"] = pc
         return changes

@@ -20,7 +20,7 @@ import numpy as np
 
 from aersom_twin.arm import inverse_kinematics
 from aersom_twin.geometry import rotation_vector
-from aersom_twin.interfaces import VehiclePose
+from aersom_twin.interfaces import VehiclePose, frozen_new
 from aersom_twin.params import ManipulatorParams, MotionCaptureParams, SoftArmParams
 from aersom_twin.sim import _kernels as _k
 
@@ -137,7 +137,7 @@ class MotionCapture:
             except ValueError:
                 lengths = np.full(3, self.soft_arm.length_m)
             self._cache = (last, prev, v.copy(), omega.copy(), lengths.copy())
-        pose = VehiclePose(p_IB=p1.copy(), R_IB=R1.copy(), v_IB=v, omega_B=omega)
+        pose = frozen_new(VehiclePose, p_IB=p1.copy(), R_IB=R1.copy(), v_IB=v, omega_B=omega)
         return MocapReading(pose=pose, p_S0S1_m=tip.copy(), chamber_length_m=lengths)
 
 

@@ -28,6 +28,7 @@ from aersom_twin.interfaces import (
     Sensors,
     TwinState,
     VehiclePose,
+    frozen_new,
 )
 from aersom_twin.params import GRAVITY_M_S2
 from aersom_twin.sim import _kernels as _k
@@ -430,12 +431,8 @@ class Twin:
             return
         if "rotor_speed_cmd_rad_s" in changes:
             self._wcmd_src = None  # a controller may hand back the same (refilled) array
-        # dataclasses.replace without its per-call field introspection (the loops run at 200 Hz);
-        # Command has no __post_init__ to skip
-        new = object.__new__(Command)
-        new.__dict__.update(self.command.__dict__)
-        new.__dict__.update(changes)
-        self.command = new
+        # dataclasses.replace without its per-call field introspection (the loops run at 200 Hz)
+        self.command = frozen_new(Command, **{**self.command.__dict__, **changes})
 
     def _physics_steps(self, n_max: int) -> int:
         """Advance up to ``n_max`` physics steps (1 kHz); returns how many were taken. Controllers,
@@ -539,8 +536,9 @@ class Twin:
         q, v = self.addr.q_free, self.addr.d_free
         qpos, qvel = self._qpos, self._qvel
         R = _quat_mat(qpos[q + 3:q + 7])
-        return VehiclePose(
-            p_IB=qpos[q : q + 3].copy(), R_IB=R, v_IB=qvel[v : v + 3].copy(), omega_B=qvel[v + 3 : v + 6].copy()
+        return frozen_new(
+            VehiclePose, p_IB=qpos[q : q + 3].copy(), R_IB=R, v_IB=qvel[v : v + 3].copy(),
+            omega_B=qvel[v + 3 : v + 6].copy(),
         )
 
     def state(self) -> TwinState:
@@ -549,7 +547,8 @@ class Twin:
         lengths = self.chamber_lengths_m()
         arc = arc_from_lengths(lengths, self.robot.soft_arm)  # Eq.ForwardKin.2-4 on the tendon lengths
         tip, ee = a.site_tip, a.site_ee
-        return TwinState(
+        return frozen_new(
+            TwinState,
             t_s=float(d.time),
             vehicle=self.vehicle_pose(),
             rotor_speed_rad_s=self.omega.copy(),
@@ -581,7 +580,8 @@ class Twin:
             return self._sensors_last
         mc = self.mocap.reading(d.time)
         self._sensors_key = key
-        self._sensors_last = s = Sensors(
+        self._sensors_last = s = frozen_new(
+            Sensors,
             t_s=float(d.time),
             mocap=mc.pose,
             rotor_speed_rad_s=self.omega.copy(),

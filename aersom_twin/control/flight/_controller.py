@@ -28,7 +28,7 @@ from aersom_twin.control.flight._coupling import (
 )
 from aersom_twin.control.flight._estimator import WrenchEstimator, WrenchEstimatorConfig
 from aersom_twin.control.flight._log import FlightDiagnostics, FlightLog
-from aersom_twin.interfaces import FlightReference, Sensors
+from aersom_twin.interfaces import FlightReference, Sensors, frozen_new
 from aersom_twin.params import (
     GRAVITY_M_S2,
     PAPER_ROBOT,
@@ -198,11 +198,9 @@ class FlightController:
             raise ValueError(f"non-finite rotary joint state at t={t}")
         else:
             raise ValueError(f"non-finite commanded wrench at t={t}: {W_cmd!r}")
-        # a frozen dataclass's __init__ sets each field through object.__setattr__ (~2 us at 200 Hz)
-        d = object.__new__(FlightDiagnostics)
-        d.__dict__.update(
-            t_s=t, e_p_B=o[_k.O_E_POS:_k.O_E_POS + 6], e_v_B=o[_k.O_E_VEL:_k.O_E_VEL + 6], wrench_cmd_B=W_cmd,
-            wrench_alloc_B=W_alloc, wrench_m_B=o[_k.O_W_M:_k.O_W_M + 6],
+        d = frozen_new(
+            FlightDiagnostics, t_s=t, e_p_B=o[_k.O_E_POS:_k.O_E_POS + 6], e_v_B=o[_k.O_E_VEL:_k.O_E_VEL + 6],
+            wrench_cmd_B=W_cmd,            wrench_alloc_B=W_alloc, wrench_m_B=o[_k.O_W_M:_k.O_W_M + 6],
             wrench_e_hat_B=o[_k.O_W_E_HAT:_k.O_W_E_HAT + 6],
             force_e_hat_I=self.estimator.state[_k.E_F_I:_k.E_F_I + 3].copy(), rotor_speed_cmd_rad_s=omega_cmd,
             eta_accel_rad_s2=float(st[_k.S_ETA_ACCEL]), saturated=saturated,
