@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from aersom_twin.calibrate.spec import DataItem, StatTarget, loaded_mission, robot_with
-from aersom_twin.mission.pose_metrics import pose_errors
+from aersom_twin.mission.pose_metrics import pose_errors, row_columns
 from aersom_twin.mission.runner import MissionRunner
 from aersom_twin.params import RobotParams
 from aersom_twin.recording.poses import PoseTrack
@@ -56,15 +56,8 @@ def fly(item: DataItem, base: RobotParams, values: dict[str, float], seed: int) 
     runner = MissionRunner(lm, seed=seed, robot=robot)
     res = runner.run()
     states, commands = runner.rows["/state"], runner.rows["/command"]
-    n = len(states)
-    t = np.empty(n)
-    p = np.empty((n, 3))
-    q = np.empty((n, 4))
-    for k in range(n):
-        s = states[k]
-        t[k] = s["t_s"]
-        p[k] = s["p_IB"]
-        q[k] = s["q_IB"]
+    cols = row_columns(states, ("t_s", "p_IB", "q_IB"))
+    t, p, q = cols["t_s"], cols["p_IB"], cols["q_IB"]
     et, ep, ea = pose_errors(states, commands)
     for store in runner.rows.values():
         close = getattr(store, "close", None)

@@ -4,13 +4,12 @@ and ``aersom-twin replay`` of its recording give identical numbers.
 
 ``_mat_f`` / ``_rpy_of_rel`` are geometry's ``matrix_from_quat`` / ``rpy_from_matrix`` on plain
 floats (they run twice per recorded row); tests/test_mission_geometry.py checks they agree.
-Imports numpy, geometry, mission.format, mission.results and mission.robust_flight only.
+Imports numpy, geometry, mission.format, mission.results, mission.robust_flight and mission.row_store only.
 """
 
 from __future__ import annotations
 
 import math
-from array import array
 
 import numpy as np
 
@@ -26,29 +25,78 @@ from aersom_twin.mission.results import (
     TipErrorTableResult,
 )
 from aersom_twin.mission.robust_flight import AXES, table_exp1
+from aersom_twin.mission.row_store import ColumnStore
 
 POSE_AXES = AXES  # the columns of Table_Exp1
 
 
-def pose_errors(state_rows: list[dict], command_rows: list[dict]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def row_columns(rows, keys: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """``ColumnStore.columns`` of a run's store, or the same arrays from row dicts (a recording's)."""
+    if isinstance(rows, ColumnStore):
+        return rows.columns(keys)
+    out: dict[str, np.ndarray] = {}
+    for k in keys:
+        vals = [r[k] for r in rows]
+        null = [v is None for v in vals]
+        if any(null):
+            n = len(next(v for v in vals if v is not None)) if not all(null) else 0
+            vals = [(0.0,) * n if v is None else v for v in vals]
+            out[f"{k}?"] = np.array(null, bool)
+        out[k] = np.array(vals, dtype=float)
+    return out
+
+
+def pose_errors(state_rows, command_rows) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(t (N,), e_p_I_m (N, 3), e_rpy_rad (N, 3)): vehicle position error p - p_d in I and the
     attitude error as roll/pitch/yaw of R_d^T R, against the reference in effect at each tick
-    (rows paired by time)."""
-    # index, not row, per time: the rows may be a mission.row_store that decodes each on access
-    cmd = {round(r["t_s"], 9): k for k, r in enumerate(command_rows) if r["p_IB_d"] is not None}
-    t, e_p, e_a = array("d"), array("d"), array("d")
-    for s in state_rows:
-        k = cmd.get(round(s["t_s"], 9))
-        if k is None:
-            continue
-        c = command_rows[k]
-        t.append(s["t_s"])
-        p, p_d = s["p_IB"], c["p_IB_d"]
-        e_p.extend((p[0] - p_d[0], p[1] - p_d[1], p[2] - p_d[2]))
-        e_a.extend(_rpy_of_rel(_mat_f(s["q_IB"]), _mat_f(c["q_IB_d"])))
-    if not t:
+    (rows paired by time). ``state_rows``/``command_rows``: a run's ``ColumnStore`` or row dicts.
+    Array arithmetic in the order of ``_mat_f`` / ``_rpy_of_rel`` (so the same floats; the
+    inverse trigonometry through ``math`` as there)."""
+    if not len(state_rows) or not len(command_rows):
         return np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3))
-    return np.array(t), np.array(e_p).reshape(-1, 3), np.array(e_a).reshape(-1, 3)
+    s = row_columns(state_rows, ("t_s", "p_IB", "q_IB"))
+    c = row_columns(command_rows, ("t_s", "p_IB_d", "q_IB_d"))
+    held = ~c["p_IB_d?"] if "p_IB_d?" in c else np.ones(len(c["t_s"]), bool)
+    cmd = {round(t, 9): k for k, (t, h) in enumerate(zip(c["t_s"].tolist(), held.tolist(), strict=True)) if h}
+    i_s, i_c = [], []
+    for i, t in enumerate(s["t_s"].tolist()):
+        k = cmd.get(round(t, 9))
+        if k is not None:
+            i_s.append(i)
+            i_c.append(k)
+    if not i_s:
+        return np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3))
+    t = s["t_s"][i_s]
+    e_p = s["p_IB"][i_s] - c["p_IB_d"][i_c]
+    r, d = _mat_v(s["q_IB"][i_s]), _mat_v(c["q_IB_d"][i_c])
+
+    def m(i: int, j: int) -> np.ndarray:  # (R_d^T R)[i, j] per row
+        return d[:, i] * r[:, j] + d[:, 3 + i] * r[:, 3 + j] + d[:, 6 + i] * r[:, 6 + j]
+
+    m20 = m(2, 0).tolist()
+    pitch = [math.asin(max(-1.0, min(1.0, -x))) for x in m20]
+    regular = [abs(x) < 1.0 - 1e-12 for x in m20]
+    roll = [math.atan2(a, b) if ok else 0.0 for a, b, ok in zip(m(2, 1).tolist(), m(2, 2).tolist(), regular,
+                                                               strict=True)]
+    # gimbal lock: all of the remaining rotation into yaw
+    yaw = [math.atan2(a, b) if ok else math.atan2(-g, h) for a, b, g, h, ok in zip(
+        m(1, 0).tolist(), m(0, 0).tolist(), m(0, 1).tolist(), m(1, 1).tolist(), regular, strict=True)]
+    return t, e_p, np.array([roll, pitch, yaw]).T.copy()
+
+
+def _mat_v(q: np.ndarray) -> np.ndarray:
+    """``_mat_f`` of each row of ``q`` (N, 4) wxyz: (N, 9) row-major matrices."""
+    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    n = np.sqrt(w * w + x * x + y * y + z * z)
+    bad = ~np.isfinite(n) | (n < 1e-12)
+    if bad.any():
+        matrix_from_quat(q[int(np.argmax(bad))])  # raises its ValueError
+    w, x, y, z = w / n, x / n, y / n, z / n
+    return np.stack([
+        1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y),
+    ], axis=1)
 
 
 def _mat_f(q) -> tuple[float, ...]:
@@ -147,4 +195,5 @@ def arm_target_phases(mission: F.Mission, events: list[dict], t: np.ndarray,
     return tuple(out)
 
 
-__all__ = ["POSE_AXES", "arm_target_phases", "arm_tip_errors", "pose_error_table", "pose_errors", "tip_error_table"]
+__all__ = ["POSE_AXES", "arm_target_phases", "arm_tip_errors", "pose_error_table", "pose_errors", "row_columns",
+           "tip_error_table"]

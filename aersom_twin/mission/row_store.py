@@ -176,6 +176,30 @@ class ColumnStore(Sequence):
     def __bool__(self) -> bool:
         return len(self) > 0
 
+    def columns(self, keys: tuple[str, ...]) -> dict[str, np.ndarray]:
+        """The fields ``keys`` of every row as arrays, read chunk by chunk: (N,) for a number, (N, n)
+        for a vector of n (a nullable vector's null rows hold zeros, and ``KEY?`` is their (N,) bool
+        mask). The values are the stored float64s, so they equal what the row dicts hold."""
+        at, pos = {}, 0
+        for key, kind, n, nullable in self.layout:
+            at[key] = (pos + (1 if nullable else 0), n if kind == _VEC else 0, pos if nullable else None)
+            pos += n + (1 if nullable else 0)
+        unknown = [k for k in keys if k not in at]
+        if unknown:
+            raise KeyError(f"no field {unknown[0]!r} in these rows (fields: {', '.join(at)})")
+        parts: dict[str, list[np.ndarray]] = {k: [] for k in keys}
+        masks: dict[str, list[np.ndarray]] = {k: [] for k in keys if at[k][2] is not None}
+        for c in range(self._n_full + 1):
+            chunk = self._chunk(c)
+            for k in keys:
+                i, n, null_at = at[k]
+                parts[k].append(chunk[:, i] if n == 0 else chunk[:, i:i + n])
+                if null_at is not None:
+                    masks[k].append(chunk[:, null_at] != 0.0)
+        out = {k: np.concatenate(v) for k, v in parts.items()}
+        out.update({f"{k}?": np.concatenate(v) for k, v in masks.items()})
+        return out
+
 
 def store_for(topic: str, chunk_rows: int = CHUNK_ROWS) -> ColumnStore | list:
     """The store of ``topic``'s rows: a ColumnStore where its schema is all numbers, else a list."""
