@@ -80,3 +80,27 @@ def test_stiffening_layer_state_for_the_compiled_loop():
     arrays = tw.layer.kernel_arrays(tw.data.qpos)
     assert np.shares_memory(arrays.q_xy, tw.data.qpos) and np.shares_memory(arrays.stiff_xy, tw.model.jnt_stiffness)
     assert math.isfinite(qc)
+
+
+def test_the_gripper_damping_matrix_is_the_rack_and_pinion():
+    """However the gripper's damping is laid out over its joints and tendons (the diagonal on the
+    finger joints, for MuJoCo's implicit step), the damping matrix on the two fingers is the
+    fingers' own plus the gear train's, b_sync J'J with J = [1, -1] between them."""
+    import mujoco
+
+    model = build_model(ModelConfig(end_effector="gripper"))
+    fingers = [model.joint(f"gripper_finger_{s}").dofadr[0] for s in ("left", "right")]
+    D = np.diag(model.dof_damping[fingers])
+    for t in range(model.ntendon):
+        J = np.zeros(2)
+        for w in range(model.tendon_adr[t], model.tendon_adr[t] + model.tendon_num[t]):
+            if model.wrap_type[w] != mujoco.mjtWrap.mjWRAP_JOINT:  # the chambers' spatial tendons
+                continue
+            dof = model.jnt_dofadr[model.wrap_objid[w]]
+            if dof in fingers:
+                J[fingers.index(dof)] += model.wrap_prm[w]
+        D += model.tendon_damping[t] * np.outer(J, J)
+    sp = PAPER_ROBOT.sim_arm
+    b_f, b_s = sp.gripper_finger_damping_Ns_m, sp.gripper_sync_damping_Ns_m
+    np.testing.assert_allclose(D, [[b_f + b_s, -b_s], [-b_s, b_f + b_s]], rtol=1e-12)
+    assert np.all(model.dof_damping[fingers] == b_f + b_s)  # the diagonal where the step is implicit
