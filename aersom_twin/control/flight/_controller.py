@@ -173,7 +173,7 @@ class FlightController:
         t = float(sensors.t_s)
         eta, eta_rate = float(sensors.eta_rad), float(sensors.eta_rate_rad_s)
         out, st = self._out, self._st
-        if reference is not self._ref_of:  # a FlightReference is frozen: pack each one once
+        if reference is not self._ref_of:  # frozen, its arrays never written (interfaces): pack each once
             self._ref_of = reference
             self._ref[:] = np.concatenate([np.asarray(x, dtype=float).ravel() for x in (
                 reference.R_IB_d, reference.p_IB_d, reference.v_IB_d, reference.omega_B_d, reference.a_IB_d,
@@ -200,7 +200,7 @@ class FlightController:
             raise ValueError(f"non-finite commanded wrench at t={t}: {W_cmd!r}")
         d = frozen_new(
             FlightDiagnostics, t_s=t, e_p_B=o[_k.O_E_POS:_k.O_E_POS + 6], e_v_B=o[_k.O_E_VEL:_k.O_E_VEL + 6],
-            wrench_cmd_B=W_cmd,            wrench_alloc_B=W_alloc, wrench_m_B=o[_k.O_W_M:_k.O_W_M + 6],
+            wrench_cmd_B=W_cmd, wrench_alloc_B=W_alloc, wrench_m_B=o[_k.O_W_M:_k.O_W_M + 6],
             wrench_e_hat_B=o[_k.O_W_E_HAT:_k.O_W_E_HAT + 6],
             force_e_hat_I=self.estimator.state[_k.E_F_I:_k.E_F_I + 3].copy(), rotor_speed_cmd_rad_s=omega_cmd,
             eta_accel_rad_s2=float(st[_k.S_ETA_ACCEL]), saturated=saturated,
