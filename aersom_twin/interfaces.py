@@ -26,8 +26,8 @@ def _zeros(n: int):
 
 def frozen_new(cls: type, **fields):
     """A frozen dataclass ``cls`` with every field given, built without its ``__init__`` (which sets
-    each field through ``object.__setattr__``: ~4 us for a TwinState, at 200 Hz). For the classes
-    here, which have no ``__post_init__`` and no field with a default the caller leaves out."""
+    each field through ``object.__setattr__``: ~4 us for a TwinState, at 200 Hz). For frozen
+    dataclasses without ``__post_init__`` (these here, the arm's ArcParams), every field given."""
     obj = object.__new__(cls)
     obj.__dict__.update(fields)
     return obj

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from aersom_twin.geometry import rot_y, rot_z, transform
+from aersom_twin.interfaces import frozen_new
 from aersom_twin.params import PAPER_ROBOT, ManipulatorParams, SoftArmParams
 
 _SMALL_ANGLE = 1e-7
@@ -35,7 +36,7 @@ def _sinc_half(theta: float) -> float:
 
 def arc_from_lengths(lengths_m: np.ndarray, params: SoftArmParams = PAPER_ROBOT.soft_arm) -> ArcParams:
     """Chamber lengths (3,) -> arc parameters (Eq.ForwardKin.2-4), phi by atan2."""
-    l1, l2, l3 = (float(v) for v in lengths_m)
+    l1, l2, l3 = np.asarray(lengths_m, dtype=float).tolist()
     h = params.chamber_radius_h_m
     # l1^2+l2^2+l3^2-l1l2-l1l3-l2l3 written as a sum of squares: exactly 0 when straight
     q = 0.5 * ((l1 - l2) ** 2 + (l2 - l3) ** 2 + (l1 - l3) ** 2)
@@ -46,7 +47,7 @@ def arc_from_lengths(lengths_m: np.ndarray, params: SoftArmParams = PAPER_ROBOT.
     theta = 2.0 * s / (3.0 * h)
     rho = 2.0 * s / (h * total)
     phi = math.atan2(math.sqrt(3.0) * (l2 + l3 - 2.0 * l1), 3.0 * (l2 - l3)) if theta > _SMALL_ANGLE else 0.0
-    return ArcParams(curvature_1_m=rho, phi_rad=phi, theta_rad=theta, length_m=total / 3.0)
+    return frozen_new(ArcParams, curvature_1_m=rho, phi_rad=phi, theta_rad=theta, length_m=total / 3.0)
 
 
 def lengths_from_arc(arc: ArcParams, params: SoftArmParams = PAPER_ROBOT.soft_arm) -> np.ndarray:
@@ -80,7 +81,7 @@ def arc_from_tip(p_S0S1: np.ndarray) -> ArcParams:
     theta = 2 atan2(d, z) with d = sqrt(x^2 + y^2) equals Eq.IKArm.3's acos(1 - rho d) where that
     is defined, and also covers bends past 180 deg and the straight case d = 0.
     """
-    x, y, z = (float(v) for v in p_S0S1)
+    x, y, z = np.asarray(p_S0S1, dtype=float).tolist()
     d = math.hypot(x, y)
     chord = math.hypot(d, z)
     if chord <= 0.0:
@@ -89,7 +90,7 @@ def arc_from_tip(p_S0S1: np.ndarray) -> ArcParams:
     phi = math.atan2(y, x) if d > 0.0 else 0.0
     rho = 2.0 * d / (chord * chord)
     length = chord * _sinc_half(theta)
-    return ArcParams(curvature_1_m=rho, phi_rad=phi, theta_rad=theta, length_m=length)
+    return frozen_new(ArcParams, curvature_1_m=rho, phi_rad=phi, theta_rad=theta, length_m=length)
 
 
 def forward_kinematics(

@@ -110,9 +110,11 @@ def attitude_error(R_IB: np.ndarray, R_IB_d: np.ndarray) -> np.ndarray:
 def rotation_vector(R: np.ndarray) -> np.ndarray:
     """Log map of SO(3): angle * axis (3,) of a rotation matrix (3, 3) by angle in [0, pi); the
     formula loses accuracy toward pi (sin -> 0), so it serves small relative rotations."""
-    ang = math.acos(max(-1.0, min(1.0, (np.trace(R) - 1) / 2)))
-    w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    return w * (0.5 if ang < 1e-9 else ang / (2 * math.sin(ang)))
+    # on Python floats (the mocap twist takes one per sample): the trace summed in np.trace's order
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = np.asarray(R, dtype=float).tolist()
+    ang = math.acos(max(-1.0, min(1.0, (r00 + r11 + r22 - 1) / 2)))
+    k = 0.5 if ang < 1e-9 else ang / (2 * math.sin(ang))
+    return np.array([(r21 - r12) * k, (r02 - r20) * k, (r10 - r01) * k])
 
 
 def transform(R_AB: np.ndarray, p_AB: np.ndarray) -> np.ndarray:
