@@ -35,8 +35,10 @@ if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$digest" ]; then
   echo "setup: installing aersom-twin${extras} into .venv" >&2
   .venv/bin/python -m pip install -q --disable-pip-version-check --upgrade pip >&2 2>/dev/null || true
   .venv/bin/python -m pip install -q --disable-pip-version-check -e ".${extras}" >&2
-  # compile the twin's plant kernels once (numba caches them next to the sources)
-  echo "setup: compiling the twin's plant kernels" >&2
-  .venv/bin/python -c "from aersom_twin.sim import Twin; Twin().step(0.01)" >&2
+  # compile the twin's plant and flight-control kernels once (numba caches them next to the sources)
+  echo "setup: compiling the twin's plant and controller kernels" >&2
+  .venv/bin/python -c "from aersom_twin.control.flight import FlightController
+from aersom_twin.sim import TwinConfig, build_twin
+build_twin(TwinConfig(), flight=FlightController()).step(0.01)" >&2
   echo "$digest" > "$stamp"
 fi

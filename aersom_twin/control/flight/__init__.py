@@ -3,8 +3,8 @@
 Owns: the flight controller (feedback linearization + PD on SO(3), manipulator coupling wrench,
 momentum-based external wrench estimator, inverse allocation with rotor limits), its per-update
 diagnostics and ring-buffer log, and the trajectory input (hover points, minimum-jerk segments).
-Imports numpy, geometry, vehicle, params and interfaces only (never mujoco), so it runs on the
-twin, on recorded data or on hardware alike.
+Imports numpy, numba (the compiled 200 Hz law, ``_kernel``), geometry, vehicle, params and interfaces
+only (never mujoco), so it runs on the twin, on recorded data or on hardware alike.
 """
 
 import time
