@@ -24,6 +24,14 @@ def _zeros(n: int):
     return field(default_factory=lambda: np.zeros(n))
 
 
+def c_float64(x) -> np.ndarray:
+    """``x`` itself when a C-contiguous float64 array (the usual case), else such a copy: what the
+    compiled kernels take, without a copy per call."""
+    if type(x) is np.ndarray and x.dtype == np.float64 and x.flags.c_contiguous:
+        return x
+    return np.ascontiguousarray(x, dtype=float)
+
+
 def frozen_new(cls: type, **fields):
     """A frozen dataclass ``cls`` with every field given, built without its ``__init__`` (which sets
     each field through ``object.__setattr__``: ~4 us for a TwinState, at 200 Hz). For frozen
@@ -206,5 +214,6 @@ __all__ = [
     "Sensors",
     "TwinState",
     "VehiclePose",
+    "c_float64",
     "frozen_new",
 ]

@@ -23,24 +23,19 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parents[1]
 
 PROBE = r"""
-import json, tempfile
+import json
 from aersom_twin.control.flight import flight_controller_us
 from aersom_twin.experiments import robust_flight
-from aersom_twin.mission import load_mission
-from aersom_twin.recording.replay import run_mission
+from aersom_twin.recording.bench import realtime_factors
 
-lm = load_mission("missions/robust_flight.yaml")
-out = {"flight_controller_us": flight_controller_us()}
-with tempfile.TemporaryDirectory() as tmp:
-    for rec in (False, True):
-        res = run_mission(lm, out_dir=tmp, record=rec)
-        key = "recording" if rec else "no_recording"
-        out[f"mission_rtf_{key}"] = res.realtime_factor
-        out[f"mission_cpu_s_{key}"] = res.cpu_time_s
-out["experiment_rtf_cpu"] = robust_flight.run(seed=0, workers=1)["realtime_factor_cpu"]
+rtf = realtime_factors(repeats=1)  # the robust_flight mission without and with recording
+out = {"flight_controller_us": flight_controller_us(),
+       "mission_rtf_no_recording": rtf["twin_realtime_factor"], "mission_cpu_s_no_recording": rtf["cpu_time_s"],
+       "mission_rtf_recording": rtf["twin_realtime_factor_recording"],
+       "mission_cpu_s_recording": rtf["cpu_time_recording_s"],
+       "experiment_rtf_cpu": robust_flight.run(seed=0, workers=1)["realtime_factor_cpu"]}
 print(json.dumps(out))
 """
-
 
 def probe(checkout: Path) -> dict:
     env = dict(os.environ, PYTHONPATH=str(checkout))

@@ -28,6 +28,7 @@ from aersom_twin.interfaces import (
     Sensors,
     TwinState,
     VehiclePose,
+    c_float64,
     frozen_new,
 )
 from aersom_twin.params import GRAVITY_M_S2
@@ -58,11 +59,6 @@ def _quat_mat(q: np.ndarray) -> np.ndarray:
     R = np.empty((3, 3))
     _k.quat_to_matrix(w, x, y, z, R)
     return R
-
-
-def _f64(x) -> np.ndarray:  # x itself if a C-contiguous float64 array (commands usually are), else such a copy
-    ok = type(x) is np.ndarray and x.dtype == np.float64 and x.flags.c_contiguous
-    return x if ok else np.ascontiguousarray(x, dtype=float)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -479,7 +475,7 @@ class Twin:
         if self.aero.enabled:  # the air prepared for the run (which it bounds)
             t_flight = min(t_flight, self.aero.before_run(t))
         return _k.twin_steps(
-            n, t, skip_pneu, t_flight, t_arm, _f64(cmd.chamber_pressure_cmd_kpa), bool(cmd.jam), mode, kf, qc,
+            n, t, skip_pneu, t_flight, t_arm, c_float64(cmd.chamber_pressure_cmd_kpa), bool(cmd.jam), mode, kf, qc,
             float(cmd.eta_target_rad), self.disturbances.table, self._arrays, self.aero.enabled, self.aero.arrays,
         )
 

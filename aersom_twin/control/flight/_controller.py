@@ -28,7 +28,7 @@ from aersom_twin.control.flight._coupling import (
 )
 from aersom_twin.control.flight._estimator import WrenchEstimator, WrenchEstimatorConfig
 from aersom_twin.control.flight._log import FlightDiagnostics, FlightLog
-from aersom_twin.interfaces import FlightReference, Sensors, frozen_new
+from aersom_twin.interfaces import FlightReference, Sensors, c_float64, frozen_new
 from aersom_twin.params import (
     GRAVITY_M_S2,
     PAPER_ROBOT,
@@ -109,8 +109,6 @@ class FlightController:
         self.rate_hz = float(c.rate_hz)
         self._dt = 1.0 / self.rate_hz
         self.allocation = Allocation(c.vehicle, torque_priority=c.torque_priority)
-        self._A = self.allocation.A
-        self._A_inv = self.allocation.A_inv
         self._wsq_min = c.vehicle.rotor_speed_min_rad_s**2
         self._wsq_max = c.vehicle.rotor_speed_sq_max
         self._m = float(c.vehicle.total_mass_kg)
@@ -122,11 +120,11 @@ class FlightController:
         self._st = self._state[:_k.SK_EST]
         self.estimator = WrenchEstimator(
             WrenchEstimatorConfig(ke_diag=c.ke_diag, mass_kg=self._m, inertia_B_kgm2=c.vehicle.inertia_B_kgm2),
-            state=self._state[_k.SK_EST:], prm=self._packed[_k.PK_EST:_k.PK_MC],
+            state=self._state[_k.SK_EST:_k.SK_WORK], prm=self._packed[_k.PK_EST:_k.PK_MC],
         )
         self._packed[_k.PK_MC:_k.PK_A] = mc
-        self._packed[_k.PK_A:_k.PK_A_INV] = np.asarray(self._A, dtype=float).ravel()
-        self._packed[_k.PK_A_INV:] = np.asarray(self._A_inv, dtype=float).ravel()
+        self._packed[_k.PK_A:_k.PK_A_INV] = np.asarray(self.allocation.A, dtype=float).ravel()
+        self._packed[_k.PK_A_INV:] = np.asarray(self.allocation.A_inv, dtype=float).ravel()
         prm = self._packed[:_k.P_SIZE]
         prm[_k.P_DT], prm[_k.P_TAU_ETA], prm[_k.P_TAU_TWIST] = self._dt, c.eta_accel_filter_tau_s, c.twist_filter_tau_s
         prm[_k.P_TAU_BIAS], prm[_k.P_MASS], prm[_k.P_G] = c.actuator_bias_tau_s, self._m, GRAVITY_M_S2
@@ -179,8 +177,8 @@ class FlightController:
                 reference.R_IB_d, reference.p_IB_d, reference.v_IB_d, reference.omega_B_d, reference.a_IB_d,
                 reference.domega_B_d)])
         code = _k.flight_update(
-            self._state, self._packed, _f64(pose.p_IB), _f64(pose.R_IB), _f64(pose.v_IB), _f64(pose.omega_B), t, eta,
-            eta_rate, _f64(sensors.rotor_speed_rad_s), self._ref, out,
+            self._state, self._packed, c_float64(pose.p_IB), c_float64(pose.R_IB), c_float64(pose.v_IB),
+            c_float64(pose.omega_B), t, eta, eta_rate, c_float64(sensors.rotor_speed_rad_s), self._ref, out,
         )
         o = out.copy()
         W_cmd = o[_k.O_W_CMD:_k.O_W_CMD + 6]
@@ -209,16 +207,6 @@ class FlightController:
         if self.log is not None:
             self.log.append(d)
         return omega_cmd
-
-
-_F64 = np.dtype(np.float64)  # builtin dtypes are singletons (an ``is`` test; else the slow path)
-
-
-def _f64(x) -> np.ndarray:
-    """``x`` itself when a C-contiguous float64 array (the usual case), else such a copy."""
-    if type(x) is np.ndarray and x.dtype is _F64 and x.flags.c_contiguous:
-        return x
-    return np.ascontiguousarray(x, dtype=float)
 
 
 __all__ = ["FlightController", "FlightControllerConfig"]

@@ -53,7 +53,8 @@ PK_A = PK_MC + M_SIZE
 PK_A_INV = PK_A + 36
 PK_SIZE = PK_A_INV + 36
 SK_EST = S_SIZE
-SK_SIZE = S_SIZE + E_SIZE
+SK_WORK = S_SIZE + E_SIZE  # work rows of one update (no allocation per update)
+SK_SIZE = SK_WORK + 27
 R_R_D, R_P_D, R_V_D, R_OMEGA_D, R_A_D, R_DOMEGA_D = 0, 9, 12, 15, 18, 21
 R_SIZE = 24
 
@@ -172,20 +173,16 @@ def coupling_wrench(eta_rad, de, dde, w, dw, a, g, mc, W, pk):
     pk[0], pk[1], pk[2], pk[3], pk[4], pk[5] = p0, p1, p2, dp0, dp1, dp2
 
 
-@njit(**_JIT)
-def _rt(r, x0, x1, x2, out):
-    """R^T x for row-major R (9,)."""
-    out[0] = r[0] * x0 + r[3] * x1 + r[6] * x2
-    out[1] = r[1] * x0 + r[4] * x1 + r[7] * x2
-    out[2] = r[2] * x0 + r[5] * x1 + r[8] * x2
+@njit(inline="always", **_JIT)
+def _rt(r, x0, x1, x2):
+    """R^T x for row-major R (9,), as a tuple."""
+    return (r[0] * x0 + r[3] * x1 + r[6] * x2, r[1] * x0 + r[4] * x1 + r[7] * x2, r[2] * x0 + r[5] * x1 + r[8] * x2)
 
 
-@njit(**_JIT)
-def _r(r, x0, x1, x2, out):
-    """R x for row-major R (9,)."""
-    out[0] = r[0] * x0 + r[1] * x1 + r[2] * x2
-    out[1] = r[3] * x0 + r[4] * x1 + r[5] * x2
-    out[2] = r[6] * x0 + r[7] * x1 + r[8] * x2
+@njit(inline="always", **_JIT)
+def _r(r, x0, x1, x2):
+    """R x for row-major R (9,), as a tuple."""
+    return (r[0] * x0 + r[1] * x1 + r[2] * x2, r[3] * x0 + r[4] * x1 + r[5] * x2, r[6] * x0 + r[7] * x1 + r[8] * x2)
 
 
 @njit(**_JIT)
@@ -196,7 +193,7 @@ def flight_update(state, packed, p, R, v_in, w_in, t, eta, eta_rate, omega_esc, 
     I, ``w_in`` (3,) B; the encoder ``eta``, ``eta_rate``; the ESC speeds ``omega_esc`` (6,); the
     reference ``ref`` (R_SIZE,). Returns OK, SATURATED (the caller allocates W_cmd and sets
     S_W_ALLOC_PREV), or the input that was not finite (BAD_POSE, BAD_JOINT), or BAD_WRENCH."""
-    st, est = state[:SK_EST], state[SK_EST:]
+    st, est = state[:SK_EST], state[SK_EST:SK_WORK]
     prm, est_prm, mc = packed[:PK_EST], packed[PK_EST:PK_MC], packed[PK_MC:PK_A]
     r = R.ravel()
     if not math.isfinite(p[0] + p[1] + p[2] + r[0] + r[1] + r[2] + r[3] + r[4] + r[5] + r[6] + r[7] + r[8]
@@ -234,40 +231,36 @@ def flight_update(state, packed, p, R, v_in, w_in, t, eta, eta_rate, omega_esc, 
     rd = ref[R_R_D:R_R_D + 9]
     p_d, v_d, omega_d = ref[R_P_D:R_P_D + 3], ref[R_V_D:R_V_D + 3], ref[R_OMEGA_D:R_OMEGA_D + 3]
     a_d, domega_d = ref[R_A_D:R_A_D + 3], ref[R_DOMEGA_D:R_DOMEGA_D + 3]
-    tmp = np.empty(3)
-    tmp2 = np.empty(3)
-    _rt(r, p[0] - p_d[0], p[1] - p_d[1], p[2] - p_d[2], tmp)
-    ep0, ep1, ep2 = tmp[0], tmp[1], tmp[2]
+    ep0, ep1, ep2 = _rt(r, p[0] - p_d[0], p[1] - p_d[1], p[2] - p_d[2])
     # attitude_error: 1/2 (R_d^T R - R^T R_d)^vee
     ea0 = ((rd[2] * r[1] + rd[5] * r[4] + rd[8] * r[7]) - (r[2] * rd[1] + r[5] * rd[4] + r[8] * rd[7])) * 0.5
     ea1 = ((rd[0] * r[2] + rd[3] * r[5] + rd[6] * r[8]) - (r[0] * rd[2] + r[3] * rd[5] + r[6] * rd[8])) * 0.5
     ea2 = ((rd[1] * r[0] + rd[4] * r[3] + rd[7] * r[6]) - (r[1] * rd[0] + r[4] * rd[3] + r[7] * rd[6])) * 0.5
-    _rt(r, v0 - v_d[0], v1 - v_d[1], v2 - v_d[2], tmp)
-    ev0, ev1, ev2 = tmp[0], tmp[1], tmp[2]
-    _r(rd, omega_d[0], omega_d[1], omega_d[2], tmp2)
-    _rt(r, tmp2[0], tmp2[1], tmp2[2], tmp)
-    wd0, wd1, wd2 = tmp[0], tmp[1], tmp[2]
+    ev0, ev1, ev2 = _rt(r, v0 - v_d[0], v1 - v_d[1], v2 - v_d[2])
+    o0, o1, o2 = _r(rd, omega_d[0], omega_d[1], omega_d[2])
+    wd0, wd1, wd2 = _rt(r, o0, o1, o2)
     ew0, ew1, ew2 = w0 - wd0, w1 - wd1, w2 - wd2
 
     # virtual input of Eq.FlightControl.4: absolute acceleration of B (in B) and body angular acc.
     m = prm[P_MASS]
     kp, kv, J = P_KP, P_KV, P_J
-    a_star = np.empty(3)
-    _rt(r, a_d[0], a_d[1], a_d[2], tmp)
-    a_star[0] = tmp[0] - (prm[kp] * ep0 + prm[kv] * ev0) / m
-    a_star[1] = tmp[1] - (prm[kp + 1] * ep1 + prm[kv + 1] * ev1) / m
-    a_star[2] = tmp[2] - (prm[kp + 2] * ep2 + prm[kv + 2] * ev2) / m
-    _r(rd, domega_d[0], domega_d[1], domega_d[2], tmp2)
-    _rt(r, tmp2[0], tmp2[1], tmp2[2], tmp)
-    dd0 = tmp[0] - (w1 * wd2 - w2 * wd1)
-    dd1 = tmp[1] - (w2 * wd0 - w0 * wd2)
-    dd2 = tmp[2] - (w0 * wd1 - w1 * wd0)
-    dw_star = np.empty(3)
+    # the 3-vectors handed to coupling_wrench and estimator_update: views of the state's work rows
+    work = state[SK_WORK:]
+    a_star, dw_star, g_B, w, v = work[0:3], work[3:6], work[6:9], work[9:12], work[12:15]
+    pk, P_rel, z = work[15:21], work[21:24], work[24:27]
+    ad0, ad1, ad2 = _rt(r, a_d[0], a_d[1], a_d[2])
+    a_star[0] = ad0 - (prm[kp] * ep0 + prm[kv] * ev0) / m
+    a_star[1] = ad1 - (prm[kp + 1] * ep1 + prm[kv + 1] * ev1) / m
+    a_star[2] = ad2 - (prm[kp + 2] * ep2 + prm[kv + 2] * ev2) / m
+    o0, o1, o2 = _r(rd, domega_d[0], domega_d[1], domega_d[2])
+    t0, t1, t2 = _rt(r, o0, o1, o2)
+    dd0 = t0 - (w1 * wd2 - w2 * wd1)
+    dd1 = t1 - (w2 * wd0 - w0 * wd2)
+    dd2 = t2 - (w0 * wd1 - w1 * wd0)
     dw_star[0] = dd0 - (prm[kp + 3] * ea0 + prm[kv + 3] * ew0) / prm[J]
     dw_star[1] = dd1 - (prm[kp + 4] * ea1 + prm[kv + 4] * ew1) / prm[J + 1]
     dw_star[2] = dd2 - (prm[kp + 5] * ea2 + prm[kv + 5] * ew2) / prm[J + 2]
     g = prm[P_G]
-    g_B = np.empty(3)
     g_B[0], g_B[1], g_B[2] = r[6] * g, r[7] * g, r[8] * g
 
     # external wrench estimate with the wrench that acted over the last period
@@ -282,10 +275,8 @@ def flight_update(state, packed, p, R, v_in, w_in, t, eta, eta_rate, omega_esc, 
     else:
         Wc = st[S_W_ALLOC_PREV:S_W_ALLOC_PREV + 6].copy()
     W_m = out[O_W_M:O_W_M + 6]
-    pk = np.empty(6)
-    P_rel = np.zeros(3)
+    P_rel[:] = 0.0
     use_P = prm[P_COUPLING] != 0.0 and prm[P_DYNAMIC] != 0.0
-    w = np.empty(3)
     w[0], w[1], w[2] = w0, w1, w2
     if use_P:
         # W_m of Eq.FlightControl.0 at the commanded accelerations (it needs only a_star, dw_star)
@@ -296,16 +287,15 @@ def flight_update(state, packed, p, R, v_in, w_in, t, eta, eta_rate, omega_esc, 
         q0 = (w1 * pk[2] - w2 * pk[1]) + pk[3]
         q1 = (w2 * pk[0] - w0 * pk[2]) + pk[4]
         q2 = (w0 * pk[1] - w1 * pk[0]) + pk[5]
-        _r(r, q0, q1, q2, tmp)
-        P_rel[0], P_rel[1], P_rel[2] = mm * tmp[0], mm * tmp[1], mm * tmp[2]
+        m0, m1, m2 = _r(r, q0, q1, q2)
+        P_rel[0], P_rel[1], P_rel[2] = mm * m0, mm * m1, mm * m2
     elif prm[P_COUPLING] != 0.0:
         if not math.isfinite(eta):
             return BAD_JOINT
-        z = np.zeros(3)
+        z[:] = 0.0
         coupling_wrench(eta, 0.0, 0.0, z, z, z, g_B, mc, W_m, pk)
     else:
         W_m[:] = 0.0
-    v = np.empty(3)
     v[0], v[1], v[2] = v0, v1, v2
     W_e_hat = out[O_W_E_HAT:O_W_E_HAT + 6]
     # last tick's W_m
