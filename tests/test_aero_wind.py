@@ -8,7 +8,7 @@ from scipy.optimize import least_squares
 from scipy.signal import welch
 
 from aersom_twin.aero import CALM, GustConfig, TurbulenceConfig, WindConfig, WindField, mil_f_8785c_wind, wind_at
-from aersom_twin.aero._turbulence import mil_f_8785c_low_altitude
+from aersom_twin.aero.wind_config import mil_f_8785c_low_altitude
 
 DT = 0.01
 P0 = np.array([0.0, 0.0, 10.0])

@@ -8,8 +8,8 @@ seeded wind field (RotorPy-style, one module per physical subsystem).
   ``rolling_moment``), proximity.py (``ground_effect_ratio``, ``ceiling_effect_ratio``), body.py
   (``body_drag_B``, ``cylinder_drag_I``), vibration.py (unbalance, blade pass, motor-speed noise).
 * wake.py: ``wake_velocity_I``, the air velocity the rotors induce at a point (soft arm, tool).
-* wind.py: ``WindConfig`` (scene configuration; calm by default), ``mil_f_8785c_wind`` presets,
-  ``WindField`` (state, clock, turbulence ring buffer) and the compiled ``wind_at``.
+* wind_config.py: ``WindConfig`` (scene configuration; calm by default), ``mil_f_8785c_wind`` presets;
+  wind.py: ``WindField`` (state, clock, turbulence ring buffer) and the compiled ``wind_at``.
 
 Integration into the plant (what a physics step needs; nothing here touches MuJoCo):
 
@@ -29,31 +29,23 @@ Integration into the plant (what a physics step needs; nothing here touches MuJo
    (3, B), thrust factors (6,), induced velocities (6,), the aero wrench (6, I).
 """
 
-from aersom_twin.aero.body import body_drag_B, cylinder_drag_I
-from aersom_twin.aero.coefficients import C_SIZE, aero_coefficients, hover_induced_velocity_m_s
-from aersom_twin.aero.proximity import ceiling_effect_ratio, ground_effect_ratio
-from aersom_twin.aero.rotor import inflow_thrust_factor, rolling_moment, rotor_drag_force
-from aersom_twin.aero.step import aero_step, rotor_frames_I
-from aersom_twin.aero.vibration import (
-    blade_pass_factor,
-    imbalance_force,
-    initial_motor_noise,
-    initial_rotor_phases,
-    motor_noise_coefficients,
-    motor_noise_step,
-    rotor_phase_step,
-)
-from aersom_twin.aero.wake import wake_speed, wake_velocity_I
-from aersom_twin.aero.wind import (
-    CALM,
-    GustConfig,
-    TurbulenceConfig,
-    WindConfig,
-    WindField,
-    mil_f_8785c_wind,
-    wind_at,
-    wind_at_points,
-)
+from aersom_twin._lazy import lazy_exports
+
+# submodule -> the names it defines, imported on first use (PEP 562), so that reading a scene's wind
+# (wind_config: numpy only) does not load the compiled force laws (numba) or the turbulence (scipy)
+_EXPORTS = {
+    "body": ("body_drag_B", "cylinder_drag_I"),
+    "coefficients": ("C_SIZE", "aero_coefficients", "hover_induced_velocity_m_s"),
+    "proximity": ("ceiling_effect_ratio", "ground_effect_ratio"),
+    "rotor": ("inflow_thrust_factor", "rolling_moment", "rotor_drag_force"),
+    "step": ("aero_step", "rotor_frames_I"),
+    "vibration": ("blade_pass_factor", "imbalance_force", "initial_motor_noise", "initial_rotor_phases",
+                  "motor_noise_coefficients", "motor_noise_step", "rotor_phase_step"),
+    "wake": ("wake_speed", "wake_velocity_I"),
+    "wind_config": ("CALM", "GustConfig", "TurbulenceConfig", "WindConfig", "mil_f_8785c_wind"),
+    "wind": ("WindField", "wind_at", "wind_at_points"),
+}
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())
 
 __all__ = [
     "aero_step",

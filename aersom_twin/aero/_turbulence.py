@@ -23,23 +23,6 @@ from scipy.linalg import expm, solve_continuous_lyapunov
 
 from aersom_twin.aero.coefficients import _JIT
 
-FT = 0.3048  # m per ft (MIL-F-8785C works in feet)
-KNOT = 1852.0 / 3600.0  # m/s per knot
-# MIL-F-8785C, 3.7.3: wind speed at 20 ft for light / moderate / severe low-altitude turbulence
-W20_KNOTS = {"light": 15.0, "moderate": 30.0, "severe": 45.0}
-
-
-def mil_f_8785c_low_altitude(altitude_m: float, w20_m_s: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    """Dryden intensities (sigma_u, sigma_v, sigma_w) (m/s) and scale lengths (L_u, L_v, L_w) (m) of MIL-F-8785C's
-    low-altitude model (h < 1000 ft): L_w = h, L_u = L_v = h / (0.177 + 0.000823 h)^1.2, sigma_w = 0.1 W20,
-    sigma_u = sigma_v = sigma_w / (0.177 + 0.000823 h)^0.4, h in ft. Below 10 ft the spec's 10 ft is used."""
-    h = max(altitude_m / FT, 10.0)
-    d = 0.177 + 0.000823 * h
-    L_uv = h / d**1.2 * FT
-    s_w = 0.1 * w20_m_s
-    s_uv = s_w / d**0.4
-    return (s_uv, s_uv, s_w), (L_uv, L_uv, h * FT)
-
 
 def _psd_factor(a: np.ndarray) -> np.ndarray:
     """A matrix square root F (F F^T = a) of a symmetric positive semi-definite matrix (zero modes allowed)."""

@@ -22,135 +22,23 @@ block of turbulence); ``at(p_I)`` is one compiled call. The compiled ``wind_at``
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 
 import numpy as np
 from numba import njit
 
-from aersom_twin.aero._turbulence import KNOT, W20_KNOTS, TurbulenceGenerator, mil_f_8785c_low_altitude
+from aersom_twin.aero._turbulence import TurbulenceGenerator
 from aersom_twin.aero.coefficients import _JIT
+from aersom_twin.aero.wind_config import (  # noqa: F401 - the configurations, re-exported
+    CALM,
+    TURBULENCE_MODELS,
+    GustConfig,
+    TurbulenceConfig,
+    WindConfig,
+    mil_f_8785c_wind,
+)
 
-TURBULENCE_MODELS = ("none", "dryden", "gauss_markov")
-W20_REFERENCE_HEIGHT_M = 20.0 * 0.3048  # MIL-F-8785C: W20 is the wind at 20 ft (6.1 m)
 _V_MIN_M_S = 1e-3  # below this the frozen field does not move: no Taylor shift
-
-
-def _vec3(v, name: str) -> tuple[float, float, float]:
-    t = tuple(float(x) for x in v)
-    if len(t) != 3 or not all(math.isfinite(x) for x in t):
-        raise ValueError(f"{name} must be 3 finite numbers, got {v!r}")
-    return t  # type: ignore[return-value]
-
-
-@dataclass(frozen=True, kw_only=True)
-class TurbulenceConfig:
-    """Turbulence per axis (along-wind u, lateral v, vertical w). ``model``: 'none', 'dryden' (needs
-    ``length_scale_m`` and an advection speed: ``advection_speed_m_s``, or the mean wind's speed when None)
-    or 'gauss_markov' (needs ``time_constant_s``). ``intensity_m_s``: standard deviations (m/s)."""
-
-    model: str = "none"
-    intensity_m_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    length_scale_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    time_constant_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    advection_speed_m_s: float | None = None
-    sample_dt_s: float = 0.01  # 100 Hz: the Dryden spectra are down > 40 dB at 50 Hz for L >= 1 m, V <= 20 m/s
-
-    def __post_init__(self) -> None:
-        if self.model not in TURBULENCE_MODELS:
-            raise ValueError(f"turbulence model must be one of {TURBULENCE_MODELS}, got {self.model!r}")
-        for name in ("intensity_m_s", "length_scale_m", "time_constant_s"):
-            v = _vec3(getattr(self, name), name)
-            if any(x < 0 for x in v):
-                raise ValueError(f"{name} must be >= 0, got {v}")
-            object.__setattr__(self, name, v)
-        used = {"dryden": self.length_scale_m, "gauss_markov": self.time_constant_s}.get(self.model)
-        if used is not None and any(s > 0 and not x > 0 for s, x in zip(self.intensity_m_s, used)):
-            what = "length_scale_m" if self.model == "dryden" else "time_constant_s"
-            raise ValueError(f"{self.model} turbulence needs {what} > 0 on every axis with an intensity")
-        if self.advection_speed_m_s is not None and not self.advection_speed_m_s >= 0:
-            raise ValueError("advection_speed_m_s must be >= 0")
-        if not self.sample_dt_s > 0:
-            raise ValueError("sample_dt_s must be > 0")
-
-
-@dataclass(frozen=True, kw_only=True)
-class GustConfig:
-    """A discrete 1 - cosine gust (MIL-F-8785C 3.7.2 shape, in time): starts at ``at_s``, peaks at
-    ``peak_m_s`` (3,) (m/s, in I) halfway through ``duration_s``."""
-
-    at_s: float
-    peak_m_s: tuple[float, float, float]
-    duration_s: float
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "peak_m_s", _vec3(self.peak_m_s, "peak_m_s"))
-        if not (math.isfinite(self.at_s) and self.duration_s > 0 and math.isfinite(self.duration_s)):
-            raise ValueError("a gust needs a finite at_s and duration_s > 0")
-
-
-@dataclass(frozen=True, kw_only=True)
-class WindConfig:
-    """The wind of a scene. Default: calm air."""
-
-    mean_m_s: tuple[float, float, float] = (0.0, 0.0, 0.0)  # at reference_height_m, in I
-    shear_exponent: float = 0.0
-    reference_height_m: float = 10.0
-    ground_height_m: float = 0.0  # z_I of the ground the heights are measured from
-    turbulence: TurbulenceConfig = field(default_factory=TurbulenceConfig)
-    gusts: tuple[GustConfig, ...] = ()
-    taylor_origin_I_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    taylor_extent_m: float = 10.0
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "mean_m_s", _vec3(self.mean_m_s, "mean_m_s"))
-        object.__setattr__(self, "taylor_origin_I_m", _vec3(self.taylor_origin_I_m, "taylor_origin_I_m"))
-        object.__setattr__(self, "gusts", tuple(self.gusts))
-        if not (0.0 <= self.shear_exponent <= 1.0):
-            raise ValueError("shear_exponent must be in [0, 1]")
-        if not self.reference_height_m > 0 or not self.taylor_extent_m >= 0:
-            raise ValueError("reference_height_m must be > 0 and taylor_extent_m >= 0")
-        if self.turbulence.model == "dryden" and any(s > 0 for s in self.turbulence.intensity_m_s) \
-                and not self.advection_speed_m_s > 0:
-            raise ValueError("Dryden turbulence needs a mean wind or turbulence.advection_speed_m_s > 0 (T = L / V)")
-
-    @property
-    def advection_speed_m_s(self) -> float:
-        """V of Taylor's hypothesis: the turbulence's own, else the horizontal mean wind at the reference height."""
-        if self.turbulence.advection_speed_m_s is not None:
-            return float(self.turbulence.advection_speed_m_s)
-        return math.hypot(self.mean_m_s[0], self.mean_m_s[1])
-
-    @property
-    def wind_axes_I(self) -> np.ndarray:
-        """R_IW (3, 3): columns u (horizontal mean-wind direction, x_I in calm air), v = z x u, w = z_I."""
-        h = math.hypot(self.mean_m_s[0], self.mean_m_s[1])
-        u = np.array([self.mean_m_s[0] / h, self.mean_m_s[1] / h, 0.0]) if h > 1e-9 else np.array([1.0, 0.0, 0.0])
-        return np.column_stack([u, [-u[1], u[0], 0.0], [0.0, 0.0, 1.0]])
-
-
-def mil_f_8785c_wind(severity: str = "light", *, altitude_m: float = 10.0, direction_deg: float = 0.0,
-                     model: str = "dryden", shear_exponent: float = 1.0 / 7.0) -> WindConfig:
-    """Outdoor wind with MIL-F-8785C low-altitude turbulence: W20 = 15 / 30 / 45 kt ('light' / 'moderate' /
-    'severe') blowing towards ``direction_deg`` (from x_I, about z_I) at 20 ft, power-law shear, Dryden
-    intensities and scale lengths at ``altitude_m``. ``model='gauss_markov'`` keeps the intensities with
-    T = L / V as time constants (first-order spectra on all axes)."""
-    if severity not in W20_KNOTS:
-        raise ValueError(f"severity must be one of {tuple(W20_KNOTS)}, got {severity!r}")
-    w20 = W20_KNOTS[severity] * KNOT
-    sigma, L = mil_f_8785c_low_altitude(altitude_m, w20)
-    # mean wind at the altitude (the spec's 10 ft floor, as for the turbulence)
-    V = w20 * (max(altitude_m, 10.0 * 0.3048) / W20_REFERENCE_HEIGHT_M) ** shear_exponent
-    psi = math.radians(direction_deg)
-    if model == "dryden":
-        turb = TurbulenceConfig(model="dryden", intensity_m_s=sigma, length_scale_m=L, advection_speed_m_s=V)
-    else:
-        turb = TurbulenceConfig(model=model, intensity_m_s=sigma, time_constant_s=tuple(x / V for x in L),
-                                advection_speed_m_s=V)
-    return WindConfig(mean_m_s=(w20 * math.cos(psi), w20 * math.sin(psi), 0.0), shear_exponent=shear_exponent,
-                      reference_height_m=W20_REFERENCE_HEIGHT_M, turbulence=turb)
-
-
-CALM = WindConfig()
 
 # WindField parameter array (``kernel_arrays``), indices
 (WP_DT, WP_FIRST, WP_END, WP_CAP, WP_MX, WP_MY, WP_MZ, WP_SHEAR, WP_HREF, WP_GROUND, WP_OX, WP_OY, WP_OZ,

@@ -7,8 +7,13 @@ CLI: ``aersom-twin calibrate``.
 Imports params, params_file, safe_yaml, mission, recording and sweep (its process pool context).
 """
 
-from aersom_twin.calibrate.solve import CalibrationCancelled, CalibrationResult, Estimate, Progress, calibrate
-from aersom_twin.calibrate.spec import CalibrationSpec, SpecError, load_spec, parse_spec
+from aersom_twin._lazy import lazy_exports
+
+_EXPORTS = {  # submodule -> the names it defines, imported on first use
+    "solve": ("CalibrationCancelled", "CalibrationResult", "Estimate", "Progress", "calibrate"),
+    "spec": ("CalibrationSpec", "SpecError", "load_spec", "parse_spec"),
+}
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())
 
 __all__ = ["CalibrationCancelled", "CalibrationResult", "CalibrationSpec", "Estimate", "Progress", "SpecError",
            "calibrate", "load_spec", "parse_spec"]

@@ -8,7 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-from aersom_twin.aero.wind import GustConfig, TurbulenceConfig, WindConfig, mil_f_8785c_wind
+from aersom_twin.aero.wind_config import GustConfig, TurbulenceConfig, WindConfig, mil_f_8785c_wind
 from aersom_twin.mission._spec import spec
 
 Vec3 = tuple[float, float, float]

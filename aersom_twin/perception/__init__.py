@@ -18,32 +18,24 @@ Typical use (the dashboard's path)::
     p_IE_d, R_IE_d = target.end_effector_pose(depth_m=0.01)
 """
 
-from aersom_twin.perception._bench import nurbs_fit_100k_cpu_s, nurbs_fit_100k_s
-from aersom_twin.perception._blade import blade_mesh, blade_pose_I, blade_trimesh, naca4_section
-from aersom_twin.perception._bspline import clamped_uniform_knots
-from aersom_twin.perception._budget import ParseBudget
-from aersom_twin.perception._camera import DepthCamera, DepthCapture
-from aersom_twin.perception._cloud import (
-    FilterConfig,
-    FilterReport,
-    PointCloud,
-    filter_cloud,
-    fit_cloud,
-    load_cloud,
-    save_ply,
-)
-from aersom_twin.perception._contact import (
-    ContactTarget,
-    PickHit,
-    SurfacePicker,
-    contact_targets_at,
-    random_contact_targets,
-    surface_mesh_I,
-)
-from aersom_twin.perception._errors import CloudError, SurfaceError
-from aersom_twin.perception._fit import FitConfig, FitReport, FitResult, fit_surface, validate_points
-from aersom_twin.perception._frames import look_at, points_to_camera, points_to_inertial, vectors_to_inertial
-from aersom_twin.perception._nurbs import NurbsSurface, SurfaceFrame, bspline_surface
+from aersom_twin._lazy import lazy_exports
+
+_EXPORTS = {  # submodule -> the names it defines, imported on first use
+    "_bench": ("nurbs_fit_100k_cpu_s", "nurbs_fit_100k_s"),
+    "_blade": ("blade_mesh", "blade_pose_I", "blade_trimesh", "naca4_section"),
+    "_bspline": ("clamped_uniform_knots",),
+    "_budget": ("ParseBudget",),
+    "_camera": ("DepthCamera", "DepthCapture"),
+    "_cloud": ("FilterConfig", "FilterReport", "PointCloud", "filter_cloud", "fit_cloud", "load_cloud",
+        "save_ply"),
+    "_contact": ("ContactTarget", "PickHit", "SurfacePicker", "contact_targets_at", "random_contact_targets",
+        "surface_mesh_I"),
+    "_errors": ("CloudError", "SurfaceError"),
+    "_fit": ("FitConfig", "FitReport", "FitResult", "fit_surface", "validate_points"),
+    "_frames": ("look_at", "points_to_camera", "points_to_inertial", "vectors_to_inertial"),
+    "_nurbs": ("NurbsSurface", "SurfaceFrame", "bspline_surface"),
+}
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())
 
 __all__ = [
     "CloudError",

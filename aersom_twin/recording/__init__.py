@@ -11,9 +11,14 @@ foxglove_schemas_protobuf and google.protobuf); never the sim directly
 (``replay.run_mission`` goes through the mission runner).
 """
 
-from aersom_twin.recording.index import RecordingEntry, list_recordings, recording_entries, update_index
-from aersom_twin.recording.reader import Recording
-from aersom_twin.recording.writer import McapRecorder, RecordingWriter
+from aersom_twin._lazy import lazy_exports
+
+_EXPORTS = {  # submodule -> the names it defines, imported on first use
+    "index": ("RecordingEntry", "list_recordings", "recording_entries", "update_index"),
+    "reader": ("Recording",),
+    "writer": ("McapRecorder", "RecordingWriter"),
+}
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())
 
 __all__ = ["McapRecorder", "Recording", "RecordingEntry", "RecordingWriter", "list_recordings", "recording_entries",
            "update_index"]

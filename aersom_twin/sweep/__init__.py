@@ -8,9 +8,14 @@ The mission runner is reached only through ``_run_one.run_one``. Imports mission
 (for recordings) recording; Ray only inside the Ray backend.
 """
 
-from aersom_twin.sweep._run_one import RunOptions, RunRow, run_one
-from aersom_twin.sweep.engine import LocalBackend, SweepOutcome, run_sweep
-from aersom_twin.sweep.spec import SweepError, SweepSpec, SweepTask, load_sweep, parse_sweep_text
+from aersom_twin._lazy import lazy_exports
+
+_EXPORTS = {  # submodule -> the names it defines, imported on first use
+    "_run_one": ("RunOptions", "RunRow", "run_one"),
+    "engine": ("LocalBackend", "SweepOutcome", "run_sweep"),
+    "spec": ("SweepError", "SweepSpec", "SweepTask", "load_sweep", "parse_sweep_text"),
+}
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())
 
 __all__ = ["LocalBackend", "RunOptions", "RunRow", "SweepError", "SweepOutcome", "SweepSpec", "SweepTask",
            "load_sweep", "parse_sweep_text", "run_one", "run_sweep"]
