@@ -103,9 +103,10 @@ def aero_step(coef, p_IR, z_IR, omega_rad_s, spin, phi_rad, p_IB, v_IB, omega_IB
             f, vi = inflow_thrust_factor(V, ax, om, R, ct0, s2, th)
         else:
             f, vi = 1.0, om * R * math.sqrt(ct0 / 2.0)  # hover momentum theory
-        if coef[C_GE_ON] != 0.0:
+        # no surface on the axis (inf): the ratio is exactly 1, skip its divisions
+        if coef[C_GE_ON] != 0.0 and d_below_m[j] < math.inf:
             f *= ground_effect_ratio(d_below_m[j], R, coef[C_GE_CAP], V, vi)
-        if coef[C_CE_ON] != 0.0:
+        if coef[C_CE_ON] != 0.0 and d_above_m[j] < math.inf:
             f *= ceiling_effect_ratio(d_above_m[j], R, coef[C_CE_K1], coef[C_CE_K2], coef[C_CE_CAP])
         f *= blade_pass_factor(coef[C_RIPPLE], coef[C_BLADES], phi_rad[j])
         thrust_factor[j] = f

@@ -63,7 +63,12 @@ def blade_pass_factor(ripple, blades, phi_rad):
 def rotor_phase_step(phi_rad, omega_rad_s, spin, dt_s):
     """Advance the rotor angles ``phi_rad`` (n,) in place by dt: d phi/dt = -spin omega (about +z), in [0, 2 pi)."""
     for j in range(phi_rad.shape[0]):
-        p = (phi_rad[j] - spin[j] * omega_rad_s[j] * dt_s) % _TWO_PI
+        p = phi_rad[j] - spin[j] * omega_rad_s[j] * dt_s
+        # what p % 2 pi gives, without its fmod when one turn brings p back (exact: Sterbenz)
+        if p >= _TWO_PI:
+            p = p - _TWO_PI if p < 2.0 * _TWO_PI else p % _TWO_PI
+        elif p < 0.0:
+            p = p + _TWO_PI if p >= -_TWO_PI else p % _TWO_PI
         phi_rad[j] = p
 
 

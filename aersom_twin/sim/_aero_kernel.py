@@ -3,7 +3,10 @@ when the twin flies in air: motor-speed noise, the wind at the rotor hubs and th
 (thrust factors, induced velocities, wake axes, the aerodynamic wrench on the vehicle), the rotor
 thrust c_F omega_eff^2 thrust_factor on the rotor actuators, the wrench at the vehicle's centre of
 mass (``xfrc_applied``), cross-flow drag of the arm's segments and the tool in wind plus rotor wake,
-and the rotor angles. ``AeroArrays`` is the record it works on; ``sim/aero_plant.py`` owns it.
+and the rotor angles. ``AeroArrays`` is the record it works on, every quantity by name; the call passes
+``AeroBlocks``, the same memory in 21 arrays (``aero_views`` names the parts again inside the compiled
+code): numba converts each array of an argument tuple on every call, ~0.1 us apiece, once per 5 ms
+controller tick. ``sim/aero_plant.py`` owns both.
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ from aersom_twin.aero import (
     wake_velocity_I,
     wind_at,
 )
-from aersom_twin.aero.coefficients import C_RADIUS, C_RHO, C_WAKE_CORE, C_WAKE_GROWTH
+from aersom_twin.aero.coefficients import C_RADIUS, C_RHO, C_SIZE, C_WAKE_CORE, C_WAKE_GROWTH
 from aersom_twin.aero.wind import WP_SHEAR, WP_TURB, WP_V
 from aersom_twin.sim._mjlib import mj_rayMesh, mju_rayGeom
 
@@ -82,6 +85,71 @@ class AeroArrays(NamedTuple):
     R_IB: np.ndarray  # (3, 3)
     tmp: np.ndarray  # (4, 3)
     scratch: np.ndarray  # (8, 3) aero_step's
+
+
+# AeroBlocks.rot6 rows, one (6,) per rotor quantity; rot63 slabs (6, 3); vec3 first rows of each (k, 3)
+# part; flat: the coefficients, prm, then wrench_I
+(R6_SPIN, R6_NOISE, R6_PHI, R6_D_BELOW, R6_D_ABOVE, R6_OMEGA, R6_OMEGA_EFF, R6_THRUST_FACTOR, R6_INDUCED,
+ R6_SIZE) = range(10)
+R63_P_BR, R63_Z_BR, R63_WAKE_AXIS, R63_P_IR, R63_Z_IR, R63_WIND_ROTOR, R63_SIZE = range(7)
+V3_R_IB, V3_TMP, V3_SCRATCH, V3_ARM_F, V3_WIND_BODY, V3_AIRSPEED, V3_SIZE = 0, 3, 7, 15, 16, 17, 18
+FLAT_PRM, FLAT_WRENCH, FLAT_SIZE = C_SIZE, C_SIZE + P_SIZE, C_SIZE + P_SIZE + 6
+
+
+class AeroBlocks(NamedTuple):
+    """``AeroArrays``' memory as the kernel call takes it: quantities of one shape stacked (indices above)."""
+
+    d_free: int
+    flat: np.ndarray  # (FLAT_SIZE,) coef, prm, wrench_I
+    rot6: np.ndarray  # (R6_SIZE, 6)
+    rot63: np.ndarray  # (R63_SIZE, 6, 3)
+    vec3: np.ndarray  # (V3_SIZE, 3): R_IB, tmp, scratch, arm_F_I, wind_body_I, airspeed_B
+    wp: np.ndarray
+    table: np.ndarray
+    gusts: np.ndarray
+    normals: np.ndarray
+    noise_i: np.ndarray
+    rotor_site: np.ndarray
+    surfaces: np.ndarray
+    site_xmat: np.ndarray
+    geom_xpos: np.ndarray
+    geom_xmat: np.ndarray
+    geom_size: np.ndarray
+    el_index: np.ndarray  # (2, n) int64: el_body, el_carrier
+    el_vec: np.ndarray  # (2, n, 3): el_p, el_axis
+    el_size: np.ndarray  # (2, n): el_len, el_diam
+    cvel: np.ndarray
+    subtree_com: np.ndarray
+
+
+def aero_blocks(d_free: int, coef, prm, wp, table, gusts, normals, noise_i, rotor_site, surfaces, site_xmat, geom_xpos,
+                geom_xmat, geom_size, cvel, subtree_com, n_elements: int) -> tuple[AeroBlocks, AeroArrays]:
+    """Fresh stacked arrays (zeros; the caller fills them through the views) and the ``AeroArrays`` of views
+    into them, with the given arrays shared as they are."""
+    flat, rot6, rot63 = np.zeros(FLAT_SIZE), np.zeros((R6_SIZE, 6)), np.zeros((R63_SIZE, 6, 3))
+    vec3 = np.zeros((V3_SIZE, 3))
+    flat[:C_SIZE], flat[FLAT_PRM:FLAT_WRENCH] = coef, prm
+    n = n_elements
+    el_index, el_vec, el_size = np.zeros((2, n), np.int64), np.zeros((2, n, 3)), np.zeros((2, n))
+    blocks = AeroBlocks(d_free, flat, rot6, rot63, vec3, wp, table, gusts, normals, noise_i, rotor_site, surfaces,
+                        site_xmat, geom_xpos, geom_xmat, geom_size, el_index, el_vec, el_size, cvel, subtree_com)
+    return blocks, _views(blocks)
+
+
+def _views(b):
+    return AeroArrays(
+        b.d_free, b.flat[:C_SIZE], b.flat[FLAT_PRM:FLAT_WRENCH], b.rot63[R63_P_BR], b.rot63[R63_Z_BR], b.rot6[R6_SPIN],
+        b.wp, b.table, b.gusts, b.rot6[R6_NOISE], b.normals, b.noise_i, b.rot6[R6_PHI], b.rot6[R6_D_BELOW],
+        b.rot6[R6_D_ABOVE], b.rotor_site, b.surfaces, b.site_xmat, b.geom_xpos, b.geom_xmat, b.geom_size,
+        b.el_index[0], b.el_index[1], b.el_vec[0], b.el_vec[1], b.el_size[0], b.el_size[1], b.cvel, b.subtree_com,
+        b.rot6[R6_OMEGA], b.rot6[R6_OMEGA_EFF], b.rot6[R6_THRUST_FACTOR], b.rot6[R6_INDUCED], b.rot63[R63_WAKE_AXIS],
+        b.flat[FLAT_WRENCH:], b.vec3[V3_ARM_F], b.vec3[V3_WIND_BODY], b.vec3[V3_AIRSPEED], b.rot63[R63_P_IR],
+        b.rot63[R63_Z_IR], b.rot63[R63_WIND_ROTOR], b.vec3[V3_R_IB:V3_TMP], b.vec3[V3_TMP:V3_SCRATCH],
+        b.vec3[V3_SCRATCH:V3_ARM_F],
+    )
+
+
+aero_views = njit(inline="always", **_JIT)(_views)  # inside twin_steps: views, no copies
 
 
 @njit(**_JIT)

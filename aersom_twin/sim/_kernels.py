@@ -20,7 +20,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from aersom_twin.sim._aero_kernel import AeroArrays, aero_step_plant, rays_if_due
+from aersom_twin.sim._aero_kernel import AeroBlocks, aero_step_plant, aero_views, rays_if_due
 from aersom_twin.sim._dist_kernel import apply_disturbances
 from aersom_twin.sim._mjlib import mj_step as _mj_step
 
@@ -378,9 +378,9 @@ def twin_steps(n, t, skip_pneumatics_first, t_next_flight, t_next_arm, p_cmd, ja
     JAM_SWITCH) when the layer pressure crosses a jam threshold, after that step's pneumatics
     (Python switches the layer, then calls again with ``skip_pneumatics_first``). ``aero_on``: the
     rotors' thrust and the aerodynamic forces from ``_aero_kernel.aero_step_plant`` on ``aero`` (an
-    ``AeroArrays``), else c_F omega^2 in vacuum. Returns (steps completed, time, code)."""
+    ``AeroBlocks``), else c_F omega^2 in vacuum. Returns (steps completed, time, code)."""
     a = TwinArrays(*arrays)
-    ae = AeroArrays(*aero)
+    ae = aero_views(AeroBlocks(*aero))
     if aero_on:
         rays_if_due(t, ae, a.m_ptr, a.d_ptr, a.site_xpos)
     dt, pst, pr_f, pr_noise, mc_f = a.dt, a.pn_st, a.pr_f, a.pr_noise, a.mc_f

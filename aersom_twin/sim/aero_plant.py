@@ -40,7 +40,7 @@ from aersom_twin.sim._aero_kernel import (
     P_RAY_PERIOD,
     P_SIZE,
     P_T_RAY,
-    AeroArrays,
+    aero_blocks,
 )
 from aersom_twin.sim.addresses import ModelAddresses, is_descendant
 from aersom_twin.sim.config import TwinConfig
@@ -122,7 +122,7 @@ def surface_geoms(model: mujoco.MjModel, vehicle: int, radius_m: float) -> np.nd
 
 class AeroPlant:
     """The air of one twin. ``enabled`` False: the twin flies in vacuum (the kernel never reads the
-    arrays). ``arrays``: the ``AeroArrays`` tuple for ``twin_steps`` (rebuilt by ``reset``)."""
+    arrays). ``arrays``: the ``AeroBlocks`` tuple for ``twin_steps`` (rebuilt by ``reset``)."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, addr: ModelAddresses, config: TwinConfig,
                  dt: float) -> None:
@@ -164,21 +164,16 @@ class AeroPlant:
         body, carrier, centre, axis, length, diam = self._elements
         p_BR, z_BR, spin = self._geom
         self._ramping = True
-        self._tel = AeroArrays(
-            d_free=self.addr.d_free, coef=self._coef, prm=prm, p_BR=p_BR, z_BR=z_BR, spin=spin,
-            wp=self.wind.kernel_arrays()[0], table=self.wind.kernel_arrays()[1], gusts=self.wind.kernel_arrays()[2],
-            noise_state=noise, normals=self._normals, noise_i=self._noise_i, phi=phi,
-            d_below=np.full(6, math.inf), d_above=np.full(6, math.inf), rotor_site=self._rotor_site,
-            surfaces=self._surfaces, site_xmat=d.site_xmat, geom_xpos=d.geom_xpos, geom_xmat=d.geom_xmat,
-            geom_size=m.geom_size,
-            el_body=body, el_carrier=carrier, el_p=centre, el_axis=axis, el_len=length, el_diam=diam, cvel=d.cvel,
-            subtree_com=d.subtree_com, omega=np.zeros(6), omega_eff=np.zeros(6), thrust_factor=np.ones(6),
-            induced=np.zeros(6), wake_axis=np.zeros((6, 3)), wrench_I=np.zeros(6), arm_F_I=np.zeros(3),
-            wind_body_I=np.zeros(3),
-            airspeed_B=np.zeros(3), p_IR=np.zeros((6, 3)), z_IR=np.zeros((6, 3)), wind_rotor=np.zeros((6, 3)),
-            R_IB=np.zeros((3, 3)), tmp=np.zeros((4, 3)), scratch=np.zeros((8, 3)),
-        )
-        self.arrays = tuple(self._tel)
+        wp, table, gusts = self.wind.kernel_arrays()
+        blocks, tel = aero_blocks(self.addr.d_free, self._coef, prm, wp, table, gusts, self._normals, self._noise_i,
+                                  self._rotor_site, self._surfaces, d.site_xmat, d.geom_xpos, d.geom_xmat, m.geom_size,
+                                  d.cvel, d.subtree_com, len(body))
+        tel.p_BR[:], tel.z_BR[:], tel.spin[:], tel.phi[:], tel.noise_state[:] = p_BR, z_BR, spin, phi, noise
+        tel.d_below[:], tel.d_above[:], tel.thrust_factor[:] = math.inf, math.inf, 1.0
+        tel.el_body[:], tel.el_carrier[:], tel.el_p[:], tel.el_axis[:] = body, carrier, centre, axis
+        tel.el_len[:], tel.el_diam[:] = length, diam
+        self._blocks, self._tel = blocks, tel
+        self.arrays = tuple(blocks)
 
     def set_wind(self, config: WindConfig, t_s: float) -> None:
         """Replace the wind from ``t_s`` (the twin's time) on: a new field of ``config`` (its gusts' ``at_s``
@@ -191,14 +186,16 @@ class AeroPlant:
         self._ramping = False
         wp, table, gusts = self.wind.kernel_arrays()
         self._tel = self._tel._replace(wp=wp, table=table, gusts=gusts)
-        self.arrays = tuple(self._tel)
+        self._blocks = self._blocks._replace(wp=wp, table=table, gusts=gusts)
+        self.arrays = tuple(self._blocks)
 
     def add_gust(self, gust: GustConfig) -> None:
         """Add a gust (``at_s`` a twin time) to the wind as it is, turbulence unchanged."""
         self.wind.add_gust(gust)
         self.wind_config = self.wind.config
         self._tel = self._tel._replace(gusts=self.wind.kernel_arrays()[2])
-        self.arrays = tuple(self._tel)
+        self._blocks = self._blocks._replace(gusts=self.wind.kernel_arrays()[2])
+        self.arrays = tuple(self._blocks)
 
     def before_run(self, t_s: float) -> float:
         """Make the arrays valid for a compiled run of steps from ``t_s``; returns the time the run must
