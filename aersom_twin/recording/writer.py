@@ -1,9 +1,9 @@
 """MCAP writing: ``RecordingWriter`` (JSON and protobuf channels, metadata, attachments, a chunk
-flushed about once a second of wall time, always finished) and ``McapRecorder``, the mission
-runner's sink that records a run (layout: docs/architecture.md).
+flushed about once a second of wall time, always finished; the bytes are ``_mcap_file``'s) and
+``McapRecorder``, the mission runner's sink that records a run (layout: docs/architecture.md).
 
-Imports mcap, numpy, geometry, mission (rows, outcome) and recording (foxglove, foxglove_pb, index,
-params_meta); never the sim (the runner hands over the model and its meshes).
+Imports zstandard (through _mcap_file), msgspec, numpy, geometry, mission (rows, outcome) and recording
+(foxglove, foxglove_pb, index, params_meta); never the sim (the runner hands over the model and its meshes).
 """
 
 from __future__ import annotations
@@ -22,13 +22,13 @@ from typing import Any
 
 import msgspec
 import numpy as np
-from mcap.writer import CompressionType, Writer
 
 from aersom_twin.geometry import matrix_from_rpy, quat_from_matrix
 from aersom_twin.mission.outcome import RunResult
 from aersom_twin.mission.rows import SCHEMAS
 from aersom_twin.recording import foxglove as fg
 from aersom_twin.recording import foxglove_pb as pb
+from aersom_twin.recording._mcap_file import McapFile
 from aersom_twin.recording.index import update_index
 from aersom_twin.recording.params_meta import params_json
 
@@ -106,9 +106,13 @@ class RecordingWriter:
         self.start_ns = int(start_ns)
         # written as NAME.mcap.part and renamed on finish: a NAME.mcap is always a finished file
         self.path, self._file = _open_exclusive(Path(path))
-        comp = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}[compression]
-        self._w = Writer(self._file, chunk_size=chunk_size, compression=comp)
-        self._w.start(profile=PROFILE, library=LIBRARY)
+        try:
+            self._w = McapFile(self._file, profile=PROFILE, library=LIBRARY, chunk_size=chunk_size,
+                               compression=compression)
+        except BaseException:
+            self._file.close()
+            self.part_path.unlink(missing_ok=True)
+            raise
         self._channels: dict[str, int] = {}
         self._encoders: dict[str, Any] = {}  # topic -> dict to bytes
         self._flush_interval_s = flush_interval_s
@@ -118,9 +122,8 @@ class RecordingWriter:
 
     def add_channel(self, topic: str, schema_name: str, schema: dict) -> int:
         """A JSON channel with its JSON Schema."""
-        sid = self._w.register_schema(name=schema_name, encoding="jsonschema",
-                                      data=json.dumps(schema, separators=(",", ":")).encode())
-        cid = self._w.register_channel(topic=topic, message_encoding="json", schema_id=sid)
+        sid = self._w.register_schema(schema_name, "jsonschema", json.dumps(schema, separators=(",", ":")).encode())
+        cid = self._w.register_channel(topic, "json", sid)
         self._channels[topic] = cid
         self._encoders[topic] = _dumps
         return cid
@@ -129,8 +132,8 @@ class RecordingWriter:
         """A protobuf channel of the Foxglove well-known message ``schema_name`` (``foxglove.NAME``),
         its schema the message's FileDescriptorSet; ``write`` takes the message's JSON view (a
         ``foxglove`` builder's dict) or its encoded bytes."""
-        sid = self._w.register_schema(name=schema_name, encoding="protobuf", data=pb.file_descriptor_set(schema_name))
-        cid = self._w.register_channel(topic=topic, message_encoding="protobuf", schema_id=sid)
+        sid = self._w.register_schema(schema_name, "protobuf", pb.file_descriptor_set(schema_name))
+        cid = self._w.register_channel(topic, "protobuf", sid)
         self._channels[topic] = cid
         self._encoders[topic] = lambda d: pb.encode(schema_name, d)
         return cid
@@ -143,15 +146,13 @@ class RecordingWriter:
         or bytes already encoded so."""
         ns = self.log_time_ns(t_s)
         data = msg if isinstance(msg, bytes) else self._encoders[topic](msg)
-        self._w.add_message(channel_id=self._channels[topic], log_time=ns, publish_time=ns, data=data)
+        self._w.add_message(self._channels[topic], ns, data)
         self.n_messages += 1
 
     def write_many(self, t_s: float, items: list[tuple[str, dict]]) -> None:
         """Several messages of JSON channels at the same sim time (one tick's rows)."""
-        ns = self.start_ns + int(round(t_s * 1e9))
-        add, ch = self._w.add_message, self._channels
-        for topic, msg in items:
-            add(channel_id=ch[topic], log_time=ns, publish_time=ns, data=_dumps(msg))
+        ch = self._channels
+        self._w.add_messages(self.start_ns + int(round(t_s * 1e9)), [(ch[topic], _dumps(msg)) for topic, msg in items])
         self.n_messages += len(items)
 
     def maybe_flush(self) -> None:
@@ -165,11 +166,11 @@ class RecordingWriter:
         self._last_flush = time.monotonic()
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
-        self._w.add_metadata(name=name, data={k: str(v) for k, v in data.items()})
+        self._w.add_metadata(name, {k: str(v) for k, v in data.items()})
 
     def add_attachment(self, name: str, media_type: str, data: bytes, t_s: float = 0.0) -> None:
         ns = self.log_time_ns(t_s)
-        self._w.add_attachment(create_time=ns, log_time=ns, name=name, media_type=media_type, data=data)
+        self._w.add_attachment(ns, ns, name, media_type, data)
 
     @property
     def part_path(self) -> Path:
