@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from aersom_twin.dashboard._viser_poses import set_pose
 from aersom_twin.dashboard.runtime import BodyPose, LiveTwin
 from aersom_twin.sim.meshes import body_meshes
 
@@ -187,8 +188,7 @@ class SceneSync:
                 if not _moved(pl, ql, self._sent.get(body)):
                     self.poses_skipped += 1
                     continue
-                h.position = pl
-                h.wxyz = ql
+                set_pose(h, pl, ql)
                 self._sent[body] = (pl, ql)
                 self.poses_sent += 1
             if trail_point is not None:
