@@ -52,10 +52,18 @@ def test_the_fast_setter_queues_what_the_public_setters_queue(server):
              ([0.3, -0.2, 1.5], [half, 0.0, half, 0.0])]  # only the position
     poses += [(rng.normal(size=3).tolist(), (lambda v: (v / np.linalg.norm(v)).tolist())(rng.normal(size=4)))
               for _ in range(20)]
+    from viser._scene_handles import SceneNodeHandle
+
+    def refuse(self, value):
+        raise AssertionError("set_pose went through the public setter")
+
     kinds = []
     for p, q in poses:
         want = _captured(a, _public(p, q))
-        got = _captured(b, lambda h, p=p, q=q: set_pose(h, p, q))
+        with pytest.MonkeyPatch.context() as mp:  # the fast path itself, not its fallback
+            mp.setattr(SceneNodeHandle, "position", property(SceneNodeHandle.position.fget, refuse))
+            mp.setattr(SceneNodeHandle, "wxyz", property(SceneNodeHandle.wxyz.fget, refuse))
+            got = _captured(b, lambda h, p=p, q=q: set_pose(h, p, q))
         assert [m[0] for m in got[0]] == [m[0] for m in want[0]]
         assert [m[2] for m in got[0]] == [m[2] for m in want[0]]
         assert got[1:] == want[1:]

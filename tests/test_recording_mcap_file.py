@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import io
 import struct
+import zlib
 
 import pytest
 from mcap.exceptions import EndOfFile, McapError
@@ -26,6 +27,18 @@ def _messages(n: int):
     for k in range(n):
         t = 1_000_000_000 + 5_000_000 * (k // 3)
         out.append((k % 3, t, (f"{{\"k\": {k}}}" + "x" * (k % 97)).encode()))
+    return out
+
+
+def streamed(data: bytes) -> list[bytes]:
+    """The messages a streaming reader gets from ``data`` before it ends (a file without its summary, or cut)."""
+    out = []
+    try:
+        for r in StreamReader(io.BytesIO(data), validate_crcs=True).records:
+            if isinstance(r, Message):
+                out.append(r.data)
+    except (EndOfFile, McapError, struct.error):  # where the file stops
+        pass
     return out
 
 
@@ -98,16 +111,68 @@ def test_an_unfinished_file_streams_back_every_flushed_message_and_a_cut_one_wha
     assert not f.finished  # three chunks flushed, no summary: as a killed run leaves its file
     full = buf.getvalue()
 
-    def streamed(data: bytes) -> list[bytes]:
-        out = []
-        try:
-            for r in StreamReader(io.BytesIO(data), validate_crcs=True).records:
-                if isinstance(r, Message):
-                    out.append(r.data)
-        except (EndOfFile, McapError, struct.error):  # the cut
-            pass
-        return out
-
     assert streamed(full) == [d for _, _, d in msgs]
     last_indexes = 3 * (9 + 2 + 4) + 100 * 16  # the last chunk's message indexes: 3 channels, 100 messages
     assert streamed(full[: len(full) - last_indexes - 50]) == [d for _, _, d in msgs[:200]]  # cut in the last chunk
+
+
+def _records(buf: bytes, start: int, end: int):
+    """(offset, opcode, body) of the records in buf[start:end]."""
+    out, at = [], start
+    while at < end:
+        op, n = struct.unpack_from("<BQ", buf, at)
+        out.append((at, op, buf[at + 9: at + 9 + n]))
+        at += 9 + n
+    return out
+
+
+def test_the_footer_summary_offsets_and_message_indexes_point_where_they_say():
+    """What mcap's Python reader does not check itself: the footer's CRC, each summary offset's group and
+    every message-index entry (time, offset into the chunk's records)."""
+    import zstandard
+
+    msgs = _messages(400)
+    buf = io.BytesIO()
+    f = _write_ours(buf, msgs, chunk_size=1 << 30, flush_every=150)
+    f.finish()
+    raw = buf.getvalue()
+    assert raw[:8] == raw[-8:] == b"\x89MCAP0\r\n"
+    summary_start, offsets_start, crc = struct.unpack_from("<QQI", raw, len(raw) - 8 - 20)
+    assert crc == zlib.crc32(raw[summary_start: len(raw) - 8 - 4])
+    groups = [struct.unpack("<BQQ", body) for _, op, body in _records(raw, offsets_start, len(raw) - 8 - 29)
+              if op == 14]
+    # schemas, channels, statistics, chunk / attachment / metadata indexes (the spec's opcodes)
+    assert [g[0] for g in groups] == [3, 4, 11, 8, 10, 13]
+    for op, start, length in groups:
+        assert {o for _, o, _ in _records(raw, start, start + length)} == {op}
+    seen = []
+    for at, op, body in _records(raw, 8, summary_start):
+        if op != 6:  # chunks
+            continue
+        t0, t1, size, crc32 = struct.unpack_from("<QQQI", body)
+        (n_comp,) = struct.unpack_from("<I", body, 28)
+        (n_rec,) = struct.unpack_from("<Q", body, 32 + n_comp)
+        records = zstandard.ZstdDecompressor().decompress(body[40 + n_comp: 40 + n_comp + n_rec], max_output_size=size)
+        assert len(records) == size and zlib.crc32(records) == crc32
+        after = at + 9 + len(body)
+        while raw[after] == 7:  # the chunk's message indexes follow it
+            (n,) = struct.unpack_from("<Q", raw, after + 1)
+            cid, nbytes = struct.unpack_from("<HI", raw, after + 9)
+            entries = struct.unpack_from(f"<{nbytes // 8}Q", raw, after + 15)
+            for t, off in zip(entries[::2], entries[1::2]):
+                op_m, _, ch, _, log_time, _ = struct.unpack_from("<BQHIQQ", records, off)
+                assert (op_m, ch, log_time) == (5, cid, t) and t0 <= t <= t1
+                seen.append((t, cid))
+            after += 9 + n
+    assert sorted(seen) == sorted((t, c + 1) for c, t, _ in msgs)  # every message indexed once
+
+
+def test_a_flush_hands_the_chunk_to_the_os(tmp_path):
+    """After ``flush`` another reader of the file sees every message so far: nothing waits in a buffer
+    of this process (a run killed a second later keeps it)."""
+    path = tmp_path / "live.mcap"
+    msgs = _messages(90)
+    with open(path, "wb") as fh:
+        _write_ours(fh, msgs, chunk_size=1 << 30, flush_every=90)
+        got = streamed(path.read_bytes())  # another reader, while this one still holds the file open
+    assert got == [d for _, _, d in msgs]

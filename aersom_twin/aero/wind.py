@@ -1,4 +1,5 @@
-"""Wind: scene configuration (``WindConfig``), MIL-F-8785C presets, and the seeded ``WindField``.
+"""Wind: the seeded ``WindField`` and the compiled ``wind_at`` (the scene configuration, ``WindConfig``, and
+the MIL-F-8785C presets live in ``wind_config.py`` and are re-exported here).
 
 The wind at a point p and time t is
 

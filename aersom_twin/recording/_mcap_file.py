@@ -1,9 +1,11 @@
-"""An MCAP writer (format: https://mcap.dev/spec) for the twin's recordings: the same records as
-``mcap.writer.Writer`` writes, built for a stream of many small messages. A message is one
-``struct.pack`` into the open chunk (mcap's writer makes a record object and five buffer writes per
-message: about 6 us, a fifth of a recorded run's cost), chunks are compressed with zstd at level 1
-(mcap's: level 3, twice the CPU for about 10 % smaller files on these rows) and a chunk is written
-when ``flush`` is called or it passes ``chunk_size``.
+"""An MCAP writer (format: https://mcap.dev/spec) for the twin's recordings, built for a stream of
+many small messages: the record types ``mcap.writer.Writer`` writes, laid out as below (mcap's writer
+puts schemas and channels inside chunks and adds a data-section CRC; here they precede the chunks and
+the data end's CRC is 0, "not computed"). A message is one ``struct.pack`` into the open chunk (mcap's
+writer makes a record object and five buffer writes per message: about 6 us, a fifth of a recorded
+run's cost), chunks are compressed with zstd at level 1 (mcap's level 3 cost twice the CPU, and its
+robust_flight file came out 7 % larger, its chunks cut differently) and a chunk is written, and handed
+to the OS, when ``flush`` is called or it passes ``chunk_size``.
 
 Layout: magic, header; schema and channel records in the data section when registered (a reader of
 an unfinished file meets them before any message of theirs); chunks, each followed by its message
@@ -155,6 +157,7 @@ class McapFile:
             + _U64.pack(self._pos - index_start) + _string(self._compression) + _U64.pack(len(data))
             + _U64.pack(len(raw)))
         self._new_chunk()
+        self._out.flush()  # to the OS: a process killed after this leaves the chunk readable
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
         pairs = b"".join(_string(k) + _string(v) for k, v in data.items())

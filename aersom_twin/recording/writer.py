@@ -97,7 +97,7 @@ class RecordingWriter:
 
     JSON channels carry a JSON Schema, protobuf channels the FileDescriptorSet of their message;
     ``flush_interval_s`` of wall time closes a chunk and writes it out so that a killed process
-    leaves everything up to about that long ago readable.
+    leaves everything up to about that long ago readable. ``compression``: "zstd" or "none".
     """
 
     def __init__(self, path: str | Path, *, start_ns: int, flush_interval_s: float = 1.0,

@@ -4,9 +4,9 @@ when the twin flies in air: motor-speed noise, the wind at the rotor hubs and th
 thrust c_F omega_eff^2 thrust_factor on the rotor actuators, the wrench at the vehicle's centre of
 mass (``xfrc_applied``), cross-flow drag of the arm's segments and the tool in wind plus rotor wake,
 and the rotor angles. ``AeroArrays`` is the record it works on, every quantity by name; the call passes
-``AeroBlocks``, the same memory in 21 arrays (``aero_views`` names the parts again inside the compiled
-code): numba converts each array of an argument tuple on every call, ~0.1 us apiece, once per 5 ms
-controller tick. ``sim/aero_plant.py`` owns both.
+``AeroBlocks``, the same memory in 20 arrays and ``d_free`` (``aero_views`` names the parts again inside
+the compiled code): numba converts each array of an argument tuple on every call, ~0.1 us apiece, once
+per 5 ms controller tick. ``sim/aero_plant.py`` owns both.
 """
 
 from __future__ import annotations

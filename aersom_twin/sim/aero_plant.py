@@ -1,7 +1,8 @@
 """The twin's air: the seeded wind field, motor-speed noise and rotor angles, the rotors' view of
 nearby surfaces (ray casts for ground and ceiling effect) and the arm's drag elements, held as the
-``_aero_kernel.AeroArrays`` record the compiled step loop works on (aersom_twin/aero/ has the force
-laws; its package docstring says how a plant integrates them, and this module is that plant side).
+``_aero_kernel.AeroArrays`` record (by name) over the ``AeroBlocks`` the compiled step loop takes
+(aersom_twin/aero/ has the force laws; its package docstring says how a plant integrates them, and this
+module is that plant side).
 
 Before each run of compiled steps (``before_run``; a run lasts at most ``RUN_HORIZON_S``, in flight one
 5 ms controller period): the wind's clock and turbulence buffer advanced, fresh normal draws for the
