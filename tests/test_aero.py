@@ -63,13 +63,25 @@ def _step(coef=COEF, *, v_IB=(0, 0, 0), w_B=(0, 0, 0), wind=(0, 0, 0), omega=Non
     rotor_frames_I(p_IB, R_IB, GEOM.p_BR, GEOM.z_B, p_IR, z_IR)
     omega = np.full(6, OMEGA_H) if omega is None else np.asarray(omega, float)
     wind_I = np.asarray(wind, float)
-    out = dict(f=np.empty(6), vi=np.empty(6), e=np.empty((6, 3)), w=np.empty(6))
+    out = dict(f=np.empty(6), vi=np.zeros(6), e=np.empty((6, 3)), w=np.empty(6))  # vi: no last step
     aero_step(coef, p_IR, z_IR, omega, GEOM.spin.astype(float), np.zeros(6) if phi is None else phi, p_IB,
               np.asarray(v_IB, float), np.asarray(w_B, float), R_IB, np.tile(wind_I, (6, 1)), wind_I,
               np.full(6, np.inf) if d_below is None else np.asarray(d_below, float),
               np.full(6, np.inf) if d_above is None else np.asarray(d_above, float),
               out["f"], out["vi"], out["e"], out["w"])
     return out, p_IR, z_IR
+
+
+def test_the_inflow_solve_started_from_a_guess_finds_the_same_root():
+    """aero_step starts each rotor's solve from the last step's induced velocity: from any start the
+    root is the cold start's (to the solve's 1e-14 in inflow ratio), over flight states and bad guesses."""
+    rng = np.random.default_rng(0)
+    for _ in range(3000):
+        V, ax, om = rng.uniform(0, 12), rng.uniform(-4, 4), rng.uniform(200, 900)
+        f0, v0 = _inflow(V, ax, om)
+        for guess in (v0 * rng.uniform(0.5, 1.5), rng.uniform(0, 40), 1e-300, -3.0, math.nan):
+            f1, v1 = inflow_thrust_factor(V, ax, om, R, COEF[C_CT0], COEF[C_S2], COEF[C_THETA75], guess)
+            assert abs(f1 - f0) < 1e-12 and abs(v1 - v0) < 1e-11 * om * R
 
 
 def test_hover_speed_is_the_expected_one():

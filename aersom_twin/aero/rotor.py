@@ -16,7 +16,8 @@ from aersom_twin.aero.coefficients import _JIT
 
 
 @njit(**_JIT)
-def inflow_thrust_factor(v_inplane_m_s, v_axial_m_s, omega_rad_s, radius_m, ct0, s2, theta75):
+def inflow_thrust_factor(v_inplane_m_s, v_axial_m_s, omega_rad_s, radius_m, ct0, s2, theta75,
+                         v_induced_guess_m_s=0.0):
     """Thrust at rotor speed ``omega_rad_s`` relative to the static thrust c_F omega^2, and the induced
     velocity (m/s), from uniform-inflow blade element + momentum theory (Leishman, Principles of Helicopter
     Aerodynamics, Ch. 3 and 5): C_T = s2 (theta75/3 (1 + 3/2 mu^2) - lambda/2) and
@@ -26,7 +27,8 @@ def inflow_thrust_factor(v_inplane_m_s, v_axial_m_s, omega_rad_s, radius_m, ct0,
     raises the inflow and lowers it. At zero airspeed the factor is 1 (theta75 is trimmed so, see
     coefficients.py). Outside momentum theory: descent faster than v_h (vortex ring state) is clamped to
     lambda_c = -lambda_h; climbing faster than the blade pitch speed (windmill state) gives 0.
-    Returns (factor, v_induced_m_s). Scalars in, scalars out.
+    ``v_induced_guess_m_s`` > 0: where the solve starts (the same root, to 1e-14). Returns (factor,
+    v_induced_m_s). Scalars in, scalars out.
     """
     omega_R = omega_rad_s * radius_m
     if not omega_R > 1e-9:
@@ -42,7 +44,8 @@ def inflow_thrust_factor(v_inplane_m_s, v_axial_m_s, omega_rad_s, radius_m, ct0,
     # f(lambda) = lambda - lam_c - C_T / (2 q) is increasing on (0, lam_zero], negative at 0+, positive at
     # lam_zero: safeguarded Newton on that bracket
     lo, hi = 0.0, lam_zero
-    lam = min(max(lam_c + lam_h, 1e-9), hi)
+    # start from the hover inflow, or from a guess of the induced velocity (the last step's: one Newton step fewer)
+    lam = min(max(lam_c + (lam_h if not v_induced_guess_m_s > 0.0 else v_induced_guess_m_s / omega_R), 1e-9), hi)
     for _ in range(60):
         ct = s2 * (k - 0.5 * lam)
         q = math.sqrt(mu * mu + lam * lam)

@@ -64,7 +64,8 @@ def aero_step(coef, p_IR, z_IR, omega_rad_s, spin, phi_rad, p_IB, v_IB, omega_IB
     Outputs, written in place:
     15. ``thrust_factor`` (n,): thrust / (c_F omega^2): inflow (translational lift, climb), ground and ceiling
         effect, blade-pass ripple.
-    16. ``induced_m_s`` (n,): induced velocity at each disc (m/s), for ``wake_velocity_I``.
+    16. ``induced_m_s`` (n,): induced velocity at each disc (m/s), for ``wake_velocity_I``; read first as
+        the last step's, where each rotor's inflow solve starts (not > 0: from hover inflow).
     17. ``wake_axis_I`` (n, 3): unit direction the wake leaves each disc, in I, for ``wake_velocity_I``.
     18. ``wrench_I`` (6,): [force (N); torque about p_IB (N m)] in I, thrust and reaction torque excluded.
     Airspeed everywhere is the local velocity minus the local air velocity. ``scratch`` (8, 3), optional:
@@ -100,7 +101,7 @@ def aero_step(coef, p_IR, z_IR, omega_rad_s, spin, phi_rad, p_IB, v_IB, omega_IB
         V = math.sqrt(vp[0] * vp[0] + vp[1] * vp[1] + vp[2] * vp[2])
         om = omega_rad_s[j]
         if inflow_on:
-            f, vi = inflow_thrust_factor(V, ax, om, R, ct0, s2, th)
+            f, vi = inflow_thrust_factor(V, ax, om, R, ct0, s2, th, induced_m_s[j])  # from the last step's
         else:
             f, vi = 1.0, om * R * math.sqrt(ct0 / 2.0)  # hover momentum theory
         # no surface on the axis (inf): the ratio is exactly 1, skip its divisions
