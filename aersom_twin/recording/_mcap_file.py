@@ -1,16 +1,17 @@
 """An MCAP writer (format: https://mcap.dev/spec) for the twin's recordings, built for a stream of
-many small messages: the record types ``mcap.writer.Writer`` writes, laid out as below (mcap's writer
-puts schemas and channels inside chunks and adds a data-section CRC; here they precede the chunks and
-the data end's CRC is 0, "not computed"). A message is one ``struct.pack`` into the open chunk (mcap's
-writer makes a record object and five buffer writes per message: about 6 us, a fifth of a recorded
-run's cost), chunks are compressed with zstd at level 1 (mcap's level 3 cost twice the CPU, and its
-robust_flight file came out 7 % larger, its chunks cut differently) and a chunk is written, and handed
-to the OS, when ``flush`` is called or it passes ``chunk_size``.
+many small messages. Every record but two is ``mcap.records``' own (its ``write``): the header, schemas,
+channels, chunks, metadata, attachments and the summary. The two that come per message are packed
+here: a message is one ``struct.pack`` into the open chunk (mcap's writer makes a ``Message`` and five
+buffer writes per message: about 6 us, a fifth of a recorded run's cost), and a chunk's message
+indexes one pack per channel. Chunks are compressed with zstd at level 1 (mcap's writer: level 3,
+twice the CPU; its robust_flight file came out 7 % larger, its chunks cut differently) and a chunk is
+written, and handed to the OS, when ``flush`` is called or it passes ``chunk_size``.
 
 Layout: magic, header; schema and channel records in the data section when registered (a reader of
-an unfinished file meets them before any message of theirs); chunks, each followed by its message
-indexes; metadata and attachments in the data section; on ``finish`` the data end, the summary
-(schemas, channels, statistics, chunk / attachment / metadata indexes), its offsets and the footer.
+an unfinished file meets them before any message of theirs; mcap's writer puts them inside chunks);
+chunks, each followed by its message indexes; metadata and attachments in the data section; on
+``finish`` the data end (CRC 0: not computed), the summary (schemas, channels, statistics, chunk /
+attachment / metadata indexes), its offsets and the footer.
 """
 
 from __future__ import annotations
@@ -20,32 +21,36 @@ import zlib
 from typing import BinaryIO
 
 import zstandard
+from mcap.data_stream import RecordBuilder
+from mcap.opcode import Opcode
+from mcap.records import (
+    Attachment,
+    AttachmentIndex,
+    Channel,
+    Chunk,
+    ChunkIndex,
+    DataEnd,
+    Footer,
+    Header,
+    McapRecord,
+    Metadata,
+    MetadataIndex,
+    Schema,
+    Statistics,
+    SummaryOffset,
+)
 
 MAGIC = b"\x89MCAP0\r\n"
-(OP_HEADER, OP_FOOTER, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_CHUNK, OP_MESSAGE_INDEX, OP_CHUNK_INDEX,
- OP_ATTACHMENT, OP_ATTACHMENT_INDEX, OP_STATISTICS, OP_METADATA, OP_METADATA_INDEX, OP_SUMMARY_OFFSET,
- OP_DATA_END) = range(1, 16)
 ZSTD_LEVEL = 1
 
 _MESSAGE_HEAD = struct.Struct("<BQHIQQ")  # opcode, record length, channel, sequence, log time, publish time
-_U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
+_INDEX_HEAD = struct.Struct("<BQHI")  # opcode, record length, channel, entries' byte length
 
 
-def _string(s: str) -> bytes:
-    b = s.encode()
-    return _U32.pack(len(b)) + b
-
-
-def _prefixed(b: bytes) -> bytes:
-    return _U32.pack(len(b)) + b
-
-
-def _record(op: int, body: bytes) -> bytes:
-    return struct.pack("<BQ", op, len(body)) + body
-
-
-def _map(pairs: bytes) -> bytes:
-    return _U32.pack(len(pairs)) + pairs
+def _record_bytes(record: McapRecord) -> bytes:
+    b = RecordBuilder()
+    record.write(b)
+    return b.end()
 
 
 class McapFile:
@@ -61,18 +66,18 @@ class McapFile:
         self._chunk_size = chunk_size
         self._compress = zstandard.ZstdCompressor(level=ZSTD_LEVEL).compress if compression == "zstd" else None
         self._compression = "zstd" if compression == "zstd" else ""
-        self._schemas: list[bytes] = []  # record bodies, for the summary
-        self._channels: list[bytes] = []
-        self._chunk_indexes: list[bytes] = []
-        self._attachment_indexes: list[bytes] = []
-        self._metadata_indexes: list[bytes] = []
+        self._schemas: list[Schema] = []  # for the summary
+        self._channels: list[Channel] = []
+        self._chunk_indexes: list[ChunkIndex] = []
+        self._attachment_indexes: list[AttachmentIndex] = []
+        self._metadata_indexes: list[MetadataIndex] = []
         self._channel_counts: dict[int, int] = {}
         self._message_count = 0
         self._t0: int | None = None
         self._t1 = 0
         self._new_chunk()
         self._emit(MAGIC)
-        self._emit(_record(OP_HEADER, _string(profile) + _string(library)))
+        self._emit(_record_bytes(Header(profile=profile, library=library)))
         self.finished = False
 
     # -- writing -----------------------------------------------------------------------------------
@@ -87,21 +92,19 @@ class McapFile:
         self._chunk_t1 = 0
 
     def register_schema(self, name: str, encoding: str, data: bytes) -> int:
-        sid = len(self._schemas) + 1
-        body = _U16.pack(sid) + _string(name) + _string(encoding) + _prefixed(data)
-        self._schemas.append(body)
-        self._emit(_record(OP_SCHEMA, body))
-        return sid
+        schema = Schema(id=len(self._schemas) + 1, name=name, encoding=encoding, data=data)
+        self._schemas.append(schema)
+        self._emit(_record_bytes(schema))
+        return schema.id
 
     def register_channel(self, topic: str, message_encoding: str, schema_id: int,
                          metadata: dict[str, str] | None = None) -> int:
-        cid = len(self._channels) + 1
-        pairs = b"".join(_string(k) + _string(v) for k, v in (metadata or {}).items())
-        body = _U16.pack(cid) + _U16.pack(schema_id) + _string(topic) + _string(message_encoding) + _map(pairs)
-        self._channels.append(body)
-        self._channel_counts[cid] = 0
-        self._emit(_record(OP_CHANNEL, body))
-        return cid
+        channel = Channel(id=len(self._channels) + 1, schema_id=schema_id, topic=topic,
+                          message_encoding=message_encoding, metadata=dict(metadata or {}))
+        self._channels.append(channel)
+        self._channel_counts[channel.id] = 0
+        self._emit(_record_bytes(channel))
+        return channel.id
 
     def add_message(self, channel_id: int, log_time: int, data: bytes, publish_time: int | None = None) -> None:
         self.add_messages(log_time, ((channel_id, data),), publish_time)
@@ -116,7 +119,7 @@ class McapFile:
             if at is None:
                 at = index[cid] = []
             at += (log_time, len(chunk))
-            chunk += head(OP_MESSAGE, 22 + len(data), cid, 0, log_time, pub)
+            chunk += head(Opcode.MESSAGE, 22 + len(data), cid, 0, log_time, pub)
             chunk += data
             counts[cid] += 1
             n += 1
@@ -130,7 +133,7 @@ class McapFile:
             self.flush()
 
     def flush(self) -> None:
-        """Write the open chunk (if it holds a message) and its message indexes."""
+        """Write the open chunk (if it holds a message) and its message indexes, and hand them to the OS."""
         if self._chunk_t0 is None:
             return
         raw = bytes(self._chunk)
@@ -138,40 +141,34 @@ class McapFile:
         t0, t1 = self._chunk_t0, self._chunk_t1
         self._t0 = t0 if self._t0 is None else min(self._t0, t0)
         self._t1 = max(self._t1, t1)
-        body = (_U64.pack(t0) + _U64.pack(t1) + _U64.pack(len(raw)) + _U32.pack(zlib.crc32(raw))
-                + _string(self._compression) + _U64.pack(len(data)) + data)
         chunk_start = self._pos
-        self._emit(_record(OP_CHUNK, body))
+        self._emit(_record_bytes(Chunk(message_start_time=t0, message_end_time=t1, uncompressed_size=len(raw),
+                                       uncompressed_crc=zlib.crc32(raw), compression=self._compression, data=data)))
         chunk_length = self._pos - chunk_start
-        index_start = self._pos
-        offsets = b""
-        parts = []
+        index_start, offsets = self._pos, {}
         for cid in sorted(self._index):
             flat = self._index[cid]
-            offsets += _U16.pack(cid) + _U64.pack(index_start + sum(len(p) for p in parts))
+            offsets[cid] = self._pos
             entries = struct.pack(f"<{len(flat)}Q", *flat)
-            parts.append(_record(OP_MESSAGE_INDEX, _U16.pack(cid) + _U32.pack(len(entries)) + entries))
-        self._emit(b"".join(parts))
-        self._chunk_indexes.append(
-            _U64.pack(t0) + _U64.pack(t1) + _U64.pack(chunk_start) + _U64.pack(chunk_length) + _map(offsets)
-            + _U64.pack(self._pos - index_start) + _string(self._compression) + _U64.pack(len(data))
-            + _U64.pack(len(raw)))
+            self._emit(_INDEX_HEAD.pack(Opcode.MESSAGE_INDEX, 6 + len(entries), cid, len(entries)) + entries)
+        self._chunk_indexes.append(ChunkIndex(
+            message_start_time=t0, message_end_time=t1, chunk_start_offset=chunk_start, chunk_length=chunk_length,
+            message_index_offsets=offsets, message_index_length=self._pos - index_start,
+            compression=self._compression, compressed_size=len(data), uncompressed_size=len(raw)))
         self._new_chunk()
         self._out.flush()  # to the OS: a process killed after this leaves the chunk readable
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
-        pairs = b"".join(_string(k) + _string(v) for k, v in data.items())
-        record = _record(OP_METADATA, _string(name) + _map(pairs))
-        self._metadata_indexes.append(_U64.pack(self._pos) + _U64.pack(len(record)) + _string(name))
+        record = _record_bytes(Metadata(name=name, metadata=dict(data)))
+        self._metadata_indexes.append(MetadataIndex(offset=self._pos, length=len(record), name=name))
         self._emit(record)
 
     def add_attachment(self, create_time: int, log_time: int, name: str, media_type: str, data: bytes) -> None:
-        fields = _U64.pack(log_time) + _U64.pack(create_time) + _string(name) + _string(media_type) + _U64.pack(
-            len(data)) + data
-        record = _record(OP_ATTACHMENT, fields + _U32.pack(zlib.crc32(fields)))
-        self._attachment_indexes.append(_U64.pack(self._pos) + _U64.pack(len(record)) + _U64.pack(log_time)
-                                        + _U64.pack(create_time) + _U64.pack(len(data)) + _string(name)
-                                        + _string(media_type))
+        record = _record_bytes(Attachment(create_time=create_time, log_time=log_time, name=name,
+                                          media_type=media_type, data=data))
+        self._attachment_indexes.append(AttachmentIndex(
+            offset=self._pos, length=len(record), log_time=log_time, create_time=create_time, data_size=len(data),
+            name=name, media_type=media_type))
         self._emit(record)
 
     def finish(self) -> None:
@@ -180,31 +177,30 @@ class McapFile:
             return
         self.finished = True
         self.flush()
-        self._emit(_record(OP_DATA_END, _U32.pack(0)))  # 0: no data-section CRC
+        self._emit(_record_bytes(DataEnd(data_section_crc=0)))  # 0: no data-section CRC
         summary_start = self._pos
-        groups = []
-        counts = b"".join(_U16.pack(c) + _U64.pack(n) for c, n in self._channel_counts.items())
-        statistics = (_U64.pack(self._message_count) + _U16.pack(len(self._schemas)) + _U32.pack(len(self._channels))
-                      + _U32.pack(len(self._attachment_indexes)) + _U32.pack(len(self._metadata_indexes))
-                      + _U32.pack(len(self._chunk_indexes)) + _U64.pack(self._t0 or 0) + _U64.pack(self._t1)
-                      + _map(counts))
+        statistics = Statistics(
+            message_count=self._message_count, schema_count=len(self._schemas), channel_count=len(self._channels),
+            attachment_count=len(self._attachment_indexes), metadata_count=len(self._metadata_indexes),
+            chunk_count=len(self._chunk_indexes), message_start_time=self._t0 or 0, message_end_time=self._t1,
+            channel_message_counts=dict(self._channel_counts))
         summary = bytearray()
-        for op, bodies in ((OP_SCHEMA, self._schemas), (OP_CHANNEL, self._channels), (OP_STATISTICS, [statistics]),
-                           (OP_CHUNK_INDEX, self._chunk_indexes), (OP_ATTACHMENT_INDEX, self._attachment_indexes),
-                           (OP_METADATA_INDEX, self._metadata_indexes)):
-            if not bodies:
-                continue
-            start = summary_start + len(summary)
-            for b in bodies:
-                summary += _record(op, b)
-            groups.append((op, start, summary_start + len(summary) - start))
+        offsets = []
+        for op, records in ((Opcode.SCHEMA, self._schemas), (Opcode.CHANNEL, self._channels),
+                            (Opcode.STATISTICS, [statistics]), (Opcode.CHUNK_INDEX, self._chunk_indexes),
+                            (Opcode.ATTACHMENT_INDEX, self._attachment_indexes),
+                            (Opcode.METADATA_INDEX, self._metadata_indexes)):
+            if records:
+                start = summary_start + len(summary)
+                summary += b"".join(_record_bytes(r) for r in records)
+                offsets.append(SummaryOffset(group_opcode=op, group_start=start,
+                                             group_length=summary_start + len(summary) - start))
         offsets_start = summary_start + len(summary)
-        for op, start, length in groups:
-            summary += _record(OP_SUMMARY_OFFSET, struct.pack("<BQQ", op, start, length))
-        footer_head = struct.pack("<BQ", OP_FOOTER, 20) + _U64.pack(summary_start) + _U64.pack(offsets_start)
-        summary += footer_head
-        crc = zlib.crc32(bytes(summary))
-        self._emit(bytes(summary) + _U32.pack(crc) + MAGIC)
+        summary += b"".join(_record_bytes(o) for o in offsets)
+        # the footer's CRC covers the summary up to and including summary_offset_start
+        summary += _record_bytes(Footer(summary_start=summary_start, summary_offset_start=offsets_start,
+                                        summary_crc=0))[:-4]
+        self._emit(bytes(summary) + struct.pack("<I", zlib.crc32(summary)) + MAGIC)
 
 
 __all__ = ["McapFile", "ZSTD_LEVEL"]

@@ -133,10 +133,11 @@ def aero_blocks(d_free: int, coef, prm, wp, table, gusts, normals, noise_i, roto
     el_index, el_vec, el_size = np.zeros((2, n), np.int64), np.zeros((2, n, 3)), np.zeros((2, n))
     blocks = AeroBlocks(d_free, flat, rot6, rot63, vec3, wp, table, gusts, normals, noise_i, rotor_site, surfaces,
                         site_xmat, geom_xpos, geom_xmat, geom_size, el_index, el_vec, el_size, cvel, subtree_com)
-    return blocks, _views(blocks)
+    return blocks, aero_arrays_of(blocks)
 
 
-def _views(b):
+def aero_arrays_of(b: AeroBlocks) -> AeroArrays:
+    """The ``AeroArrays`` of views into ``b``: every quantity by name, no copies."""
     return AeroArrays(
         b.d_free, b.flat[:C_SIZE], b.flat[FLAT_PRM:FLAT_WRENCH], b.rot63[R63_P_BR], b.rot63[R63_Z_BR], b.rot6[R6_SPIN],
         b.wp, b.table, b.gusts, b.rot6[R6_NOISE], b.normals, b.noise_i, b.rot6[R6_PHI], b.rot6[R6_D_BELOW],
@@ -149,7 +150,7 @@ def _views(b):
     )
 
 
-aero_views = njit(inline="always", **_JIT)(_views)  # inside twin_steps: views, no copies
+aero_views = njit(inline="always", **_JIT)(aero_arrays_of)  # the same, inside twin_steps
 
 
 @njit(**_JIT)

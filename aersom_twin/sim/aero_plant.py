@@ -41,6 +41,8 @@ from aersom_twin.sim._aero_kernel import (
     P_RAY_PERIOD,
     P_SIZE,
     P_T_RAY,
+    AeroBlocks,
+    aero_arrays_of,
     aero_blocks,
 )
 from aersom_twin.sim.addresses import ModelAddresses, is_descendant
@@ -173,8 +175,7 @@ class AeroPlant:
         tel.d_below[:], tel.d_above[:], tel.thrust_factor[:] = math.inf, math.inf, 1.0
         tel.el_body[:], tel.el_carrier[:], tel.el_p[:], tel.el_axis[:] = body, carrier, centre, axis
         tel.el_len[:], tel.el_diam[:] = length, diam
-        self._blocks, self._tel = blocks, tel
-        self.arrays = tuple(blocks)
+        self._use(blocks)
 
     def set_wind(self, config: WindConfig, t_s: float) -> None:
         """Replace the wind from ``t_s`` (the twin's time) on: a new field of ``config`` (its gusts' ``at_s``
@@ -186,17 +187,17 @@ class AeroPlant:
         self._turbulent = self.wind.kernel_arrays()[0][WP_TURB] != 0.0
         self._ramping = False
         wp, table, gusts = self.wind.kernel_arrays()
-        self._tel = self._tel._replace(wp=wp, table=table, gusts=gusts)
-        self._blocks = self._blocks._replace(wp=wp, table=table, gusts=gusts)
-        self.arrays = tuple(self._blocks)
+        self._use(self._blocks._replace(wp=wp, table=table, gusts=gusts))
 
     def add_gust(self, gust: GustConfig) -> None:
         """Add a gust (``at_s`` a twin time) to the wind as it is, turbulence unchanged."""
         self.wind.add_gust(gust)
         self.wind_config = self.wind.config
-        self._tel = self._tel._replace(gusts=self.wind.kernel_arrays()[2])
-        self._blocks = self._blocks._replace(gusts=self.wind.kernel_arrays()[2])
-        self.arrays = tuple(self._blocks)
+        self._use(self._blocks._replace(gusts=self.wind.kernel_arrays()[2]))
+
+    def _use(self, blocks: AeroBlocks) -> None:
+        """``blocks`` for the kernel (``arrays``) and, named, for the telemetry (``_tel``: views of them)."""
+        self._blocks, self._tel, self.arrays = blocks, aero_arrays_of(blocks), tuple(blocks)
 
     def before_run(self, t_s: float) -> float:
         """Make the arrays valid for a compiled run of steps from ``t_s``; returns the time the run must
