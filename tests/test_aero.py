@@ -255,6 +255,69 @@ def test_blade_pass_ripple_is_at_twice_the_rotor_angle():
     assert blade_pass_factor(a, 2, 0.0) == pytest.approx(1 + a)
     assert blade_pass_factor(a, 2, np.pi / 2) == pytest.approx(1 - a)
     assert blade_pass_factor(a, 2, np.pi) == pytest.approx(1 + a)
+    # any blade count: 1 + a cos(N phi) (computed from cos phi by Chebyshev's recurrence)
+    for blades in range(6):
+        for phi in np.random.default_rng(blades).uniform(0.0, 2 * np.pi, 500):
+            assert abs(blade_pass_factor(1.0, float(blades), phi) - (1.0 + math.cos(blades * phi))) < 1e-14
+
+
+def test_disc_axes_given_in_the_body_frame_give_the_same_wrench():
+    """aero_step rotates each disc's unbalance axes from B when the plant gives them (fixed on the airframe)
+    instead of projecting B's axes on the disc every step: the same wrench, over random attitudes and phases."""
+    rng = np.random.default_rng(4)
+    axes_B = np.zeros((2, 6, 3))
+    for j in range(6):
+        disc_reference_axes(GEOM.z_B[j], np.array([1.0, 0, 0]), np.array([0, 1.0, 0]), axes_B[0, j], axes_B[1, j])
+    for _ in range(50):
+        q = rng.standard_normal(4)
+        q /= np.linalg.norm(q)
+        w, x, y, z = q
+        R_IB = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                         [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                         [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+        p_IB, v_IB = rng.uniform(-2, 2, 3), rng.uniform(-3, 3, 3)
+        w_B, wind = rng.uniform(-1, 1, 3), rng.uniform(-5, 5, 3)
+        p_IR, z_IR = np.empty((6, 3)), np.empty((6, 3))
+        rotor_frames_I(p_IB, R_IB, GEOM.p_BR, GEOM.z_B, p_IR, z_IR)
+        omega, phi = rng.uniform(300, 700, 6), rng.uniform(0, 2 * np.pi, 6)
+        wrenches = []
+        for given in (None, axes_B):
+            out = [np.empty(6), np.zeros(6), np.empty((6, 3)), np.empty(6)]
+            aero_step(COEF, p_IR, z_IR, omega, GEOM.spin.astype(float), phi, p_IB, v_IB, w_B, R_IB,
+                      np.tile(wind, (6, 1)), wind, np.full(6, np.inf), np.full(6, np.inf), *out, np.empty((8, 3)),
+                      given)
+            wrenches.append(out[3])
+        assert COEF[C_UNBALANCE] > 0 and np.allclose(wrenches[0], wrenches[1], rtol=0, atol=1e-13)
+
+
+def test_the_inflow_solve_lands_on_the_root_of_the_momentum_balance():
+    """The safeguarded Newton solve (which stops one step after its residual falls below 1e-8, the step
+    then landing within rounding of the root) against bisection to the last bit of the same balance."""
+    ct0, s2, th = COEF[C_CT0], COEF[C_S2], COEF[C_THETA75]
+
+    def bisected(V, v_ax, om):
+        omega_R = om * R
+        mu, lam_c = V / omega_R, max(v_ax / omega_R, -math.sqrt(ct0 / 2.0))
+        k = th / 3.0 * (1.0 + 1.5 * mu * mu)
+        lo, hi = 0.0, 2.0 * k
+        if lam_c >= hi:
+            return 0.0, 0.0
+        for _ in range(200):
+            lam = 0.5 * (lo + hi)
+            if lam - lam_c - s2 * (k - 0.5 * lam) / (2.0 * math.sqrt(mu * mu + lam * lam)) > 0.0:
+                hi = lam
+            else:
+                lo = lam
+        lam = 0.5 * (lo + hi)
+        return max(s2 * (k - 0.5 * lam), 0.0) / ct0, (lam - lam_c) * omega_R
+
+    rng = np.random.default_rng(1)
+    for _ in range(3000):
+        V, v_ax, om = rng.uniform(0, 12), rng.uniform(-4, 4), rng.uniform(200, 900)
+        f0, v0 = bisected(V, v_ax, om)
+        for guess in (0.0, v0 * rng.uniform(0.9, 1.1), v0 * (1 + 1e-4 * rng.standard_normal())):
+            f1, v1 = inflow_thrust_factor(V, v_ax, om, R, ct0, s2, th, guess)
+            assert abs(f1 - f0) < 2e-13 and abs(v1 - v0) < 2e-14 * om * R
 
 
 def test_cylinder_drag_uses_only_the_cross_flow():

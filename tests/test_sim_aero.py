@@ -26,7 +26,8 @@ from aersom_twin.params import PAPER_ROBOT
 from aersom_twin.recording import Recording
 from aersom_twin.recording.replay import replay, run_mission
 from aersom_twin.sim import TwinConfig, build_twin
-from aersom_twin.sim.aero_plant import drag_elements
+from aersom_twin.sim._aero_kernel import P_T_WAKE
+from aersom_twin.sim.aero_plant import WAKE_PERIOD_S, drag_elements
 from aersom_twin.vehicle import rotor_geometry
 
 from conftest import ROOT
@@ -156,6 +157,31 @@ def test_the_rotor_wake_bends_the_soft_arm_along_itself():
     d = tips[True] - tips[False]
     assert np.linalg.norm(wake) > 3.0  # the tip sits in the wake (m/s)
     assert np.linalg.norm(d) > 0.002 and d @ wake > 0.8 * np.linalg.norm(d) * np.linalg.norm(wake)
+
+
+def test_the_wake_on_the_arm_is_refreshed_at_its_period_and_tracks_the_rotors():
+    """The wake at each arm element is computed every WAKE_PERIOD_S (its drag on the element's velocity
+    every step): after any number of steps the held wake differs from a fresh evaluation by little
+    (the rotors and the arm move little in 5 ms), and the next refresh is due within one period."""
+    twin = build_twin(TwinConfig(p_IB0_m=(0.0, 0.0, 1.5), on_stand=True, aerodynamics=True), hover=False,
+                      jammed=False)
+    twin.set_command(jam=False, rotor_speed_cmd_rad_s=twin.hover_rotor_speeds())
+    ar, a = twin.aero._tel, twin.robot.aero
+    twin.step(1.0)
+    fresh = np.zeros(3)
+    for _ in range(23):  # odd counts of 1 ms steps: held values from 0 to 4 ms old
+        twin.step(0.003)
+        next_refresh = ar.prm[P_T_WAKE] - twin.time_s
+        assert -1e-9 < next_refresh <= WAKE_PERIOD_S + 1e-9
+        for e in range(ar.el_body.shape[0]):
+            b = ar.el_body[e]
+            R = twin.data.xmat[b].reshape(3, 3)
+            p = twin.data.xpos[b] + R @ ar.el_p[e]
+            wake_velocity_I(p, ar.p_IR, ar.z_IR, ar.wake_axis, ar.induced, a.rotor_radius_m,
+                            a.wake_core_length_radii, a.wake_half_width_growth, fresh)
+            held = ar.el_wake[e]
+            assert np.linalg.norm(held) > 0.5  # every element sits in some wake (m/s)
+            assert np.linalg.norm(held - fresh) < 0.02 * np.linalg.norm(fresh)
 
 
 TURBULENT = """

@@ -60,6 +60,9 @@ def inflow_thrust_factor(v_inplane_m_s, v_axial_m_s, omega_rad_s, radius_m, ct0,
         nxt = lam - f / df
         if not (lo < nxt < hi):
             nxt = 0.5 * (lo + hi)
+        elif abs(f) < 1e-8:  # Newton converges quadratically: this step lands within ~1e-15, no check needed
+            lam = nxt
+            break
         lam = nxt
     ct = s2 * (k - 0.5 * lam)
     ct = max(ct, 0.0)

@@ -39,12 +39,12 @@ from aersom_twin.aero.coefficients import (
 )
 from aersom_twin.aero.proximity import ceiling_effect_ratio, ground_effect_ratio
 from aersom_twin.aero.rotor import inflow_thrust_factor
-from aersom_twin.aero.vibration import blade_pass_factor, disc_reference_axes, imbalance_force
+from aersom_twin.aero.vibration import blade_pass_factor_cos, disc_reference_axes, imbalance_force_cs
 
 
 @njit(**_JIT)
 def aero_step(coef, p_IR, z_IR, omega_rad_s, spin, phi_rad, p_IB, v_IB, omega_IB_B, R_IB, wind_rotor_I, wind_body_I,
-              d_below_m, d_above_m, thrust_factor, induced_m_s, wake_axis_I, wrench_I, scratch=None):
+              d_below_m, d_above_m, thrust_factor, induced_m_s, wake_axis_I, wrench_I, scratch=None, disc_axes_B=None):
     """Aerodynamics of one physics step. Inputs (SI; n = 6 rotors):
 
     1. ``coef`` (C_SIZE,): ``aero_coefficients(robot)``.
@@ -69,7 +69,10 @@ def aero_step(coef, p_IR, z_IR, omega_rad_s, spin, phi_rad, p_IB, v_IB, omega_IB
     17. ``wake_axis_I`` (n, 3): unit direction the wake leaves each disc, in I, for ``wake_velocity_I``.
     18. ``wrench_I`` (6,): [force (N); torque about p_IB (N m)] in I, thrust and reaction torque excluded.
     Airspeed everywhere is the local velocity minus the local air velocity. ``scratch`` (8, 3), optional:
-    work space, so a caller stepping every millisecond saves the allocations.
+    work space, so a caller stepping every millisecond saves the allocations. ``disc_axes_B`` (2, n, 3),
+    optional: each disc's reference axes in B (``disc_reference_axes`` of ``z_BR`` with B's x and y axes),
+    fixed on the airframe, so a caller stepping often rotates them instead of projecting every step (the
+    same axes to ~1e-16).
     """
     rho, R = coef[C_RHO], coef[C_RADIUS]
     ct0, s2, th = coef[C_CT0], coef[C_S2], coef[C_THETA75]
@@ -109,7 +112,8 @@ def aero_step(coef, p_IR, z_IR, omega_rad_s, spin, phi_rad, p_IB, v_IB, omega_IB
             f *= ground_effect_ratio(d_below_m[j], R, coef[C_GE_CAP], V, vi)
         if coef[C_CE_ON] != 0.0 and d_above_m[j] < math.inf:
             f *= ceiling_effect_ratio(d_above_m[j], R, coef[C_CE_K1], coef[C_CE_K2], coef[C_CE_CAP])
-        f *= blade_pass_factor(coef[C_RIPPLE], coef[C_BLADES], phi_rad[j])
+        cos_phi, sin_phi = math.cos(phi_rad[j]), math.sin(phi_rad[j])  # one sincos for blade pass and unbalance
+        f *= blade_pass_factor_cos(coef[C_RIPPLE], coef[C_BLADES], cos_phi)
         thrust_factor[j] = f
         induced_m_s[j] = vi
         # the air leaves the disc with the airspeed reversed plus the induced velocity along -z
@@ -123,8 +127,14 @@ def aero_step(coef, p_IR, z_IR, omega_rad_s, spin, phi_rad, p_IB, v_IB, omega_IB
         for i in range(3):
             F[i] = -k_h * om * vp[i]
         if unb != 0.0:
-            disc_reference_axes(z, x_B, y_B, xr, yr)
-            imbalance_force(unb, om, phi_rad[j], xr, yr, xr)  # xr reused as the force
+            if disc_axes_B is None:
+                disc_reference_axes(z, x_B, y_B, xr, yr)
+            else:
+                xb, yb = disc_axes_B[0, j], disc_axes_B[1, j]
+                for i in range(3):
+                    xr[i] = R_IB[i, 0] * xb[0] + R_IB[i, 1] * xb[1] + R_IB[i, 2] * xb[2]
+                    yr[i] = R_IB[i, 0] * yb[0] + R_IB[i, 1] * yb[1] + R_IB[i, 2] * yb[2]
+            imbalance_force_cs(unb, om, cos_phi, sin_phi, xr, yr, xr)  # xr reused as the force
             for i in range(3):
                 F[i] += xr[i]
         for i in range(3):

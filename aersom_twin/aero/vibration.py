@@ -46,17 +46,34 @@ def disc_reference_axes(z, x_B, y_B, x_out, y_out):
 def imbalance_force(unbalance_kg_m, omega_rad_s, phi_rad, x_ref, y_ref, out):
     """Once-per-revolution unbalance force U omega^2 (N, in I) at rotor angle ``phi_rad`` into ``out`` (3,);
     ``x_ref``, ``y_ref`` (3,) the disc axes in I (``disc_reference_axes``)."""
+    imbalance_force_cs(unbalance_kg_m, omega_rad_s, math.cos(phi_rad), math.sin(phi_rad), x_ref, y_ref, out)
+
+
+@njit(**_JIT)
+def imbalance_force_cs(unbalance_kg_m, omega_rad_s, cos_phi, sin_phi, x_ref, y_ref, out):
+    """``imbalance_force`` given cos and sin of the rotor angle (a caller needing both laws computes them once)."""
     f = unbalance_kg_m * omega_rad_s * omega_rad_s
-    c = math.cos(phi_rad)
-    s = math.sin(phi_rad)
     for i in range(3):
-        out[i] = f * (c * x_ref[i] + s * y_ref[i])
+        out[i] = f * (cos_phi * x_ref[i] + sin_phi * y_ref[i])
 
 
 @njit(**_JIT)
 def blade_pass_factor(ripple, blades, phi_rad):
     """Thrust multiplier 1 + ripple cos(blades phi) of the blade-pass ripple."""
-    return 1.0 + ripple * math.cos(blades * phi_rad)
+    return blade_pass_factor_cos(ripple, blades, math.cos(phi_rad))
+
+
+@njit(**_JIT)
+def blade_pass_factor_cos(ripple, blades, cos_phi):
+    """``blade_pass_factor`` given cos(phi): cos(N phi) is the Chebyshev polynomial T_N(cos phi), by its
+    recurrence T_(k+1) = 2 c T_k - T_(k-1) (exact in real arithmetic; ~1e-16 apart in floats)."""
+    n = int(blades)
+    t_prev, t_k = 1.0, cos_phi
+    if n == 0:
+        t_k = 1.0
+    for _ in range(n - 1):
+        t_prev, t_k = t_k, 2.0 * cos_phi * t_k - t_prev
+    return 1.0 + ripple * t_k
 
 
 @njit(**_JIT)

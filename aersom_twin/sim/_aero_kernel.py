@@ -33,8 +33,9 @@ from aersom_twin.sim._mjlib import mj_rayMesh, mju_rayGeom
 _JIT = dict(cache=True, error_model="numpy")
 _MESH = 7  # mjtGeom.mjGEOM_MESH
 
-# AeroArrays.prm indices: motor-noise a and sigma, arm drag coefficient, next ray cast time, ray period
-P_NOISE_A, P_NOISE_SIGMA, P_ARM_CD, P_T_RAY, P_RAY_PERIOD, P_SIZE = range(6)
+# AeroArrays.prm indices: motor-noise a and sigma, arm drag coefficient, next ray cast time, ray period,
+# next wake refresh time, wake refresh period
+P_NOISE_A, P_NOISE_SIGMA, P_ARM_CD, P_T_RAY, P_RAY_PERIOD, P_T_WAKE, P_WAKE_PERIOD, P_SIZE = range(8)
 
 
 class AeroArrays(NamedTuple):
@@ -46,6 +47,7 @@ class AeroArrays(NamedTuple):
     p_BR: np.ndarray  # (6, 3) rotor hubs in B
     z_BR: np.ndarray  # (6, 3) rotor thrust axes in B
     spin: np.ndarray  # (6,) +-1
+    disc_axes_B: np.ndarray  # (2, 6, 3) each disc's reference axes x, y in B (aero.disc_reference_axes)
     wp: np.ndarray  # WindField.kernel_arrays()
     table: np.ndarray
     gusts: np.ndarray
@@ -65,6 +67,7 @@ class AeroArrays(NamedTuple):
     el_carrier: np.ndarray  # (n,) int64: body its force is applied to
     el_p: np.ndarray  # (n, 3) element centre in its body's frame
     el_axis: np.ndarray  # (n, 3) unit element axis in its body's frame
+    el_wake: np.ndarray  # (n, 3) the rotors' wake velocity at each element's centre (m/s, I), as last refreshed
     el_len: np.ndarray  # (n,) m
     el_diam: np.ndarray  # (n,) m
     cvel: np.ndarray  # MjData.cvel, subtree_com (views): element velocities
@@ -91,7 +94,8 @@ class AeroArrays(NamedTuple):
 # part; flat: the coefficients, prm, then wrench_I
 (R6_SPIN, R6_NOISE, R6_PHI, R6_D_BELOW, R6_D_ABOVE, R6_OMEGA, R6_OMEGA_EFF, R6_THRUST_FACTOR, R6_INDUCED,
  R6_SIZE) = range(10)
-R63_P_BR, R63_Z_BR, R63_WAKE_AXIS, R63_P_IR, R63_Z_IR, R63_WIND_ROTOR, R63_SIZE = range(7)
+(R63_P_BR, R63_Z_BR, R63_WAKE_AXIS, R63_P_IR, R63_Z_IR, R63_WIND_ROTOR, R63_DISC_X_B, R63_DISC_Y_B,
+ R63_SIZE) = range(9)
 V3_R_IB, V3_TMP, V3_SCRATCH, V3_ARM_F, V3_WIND_BODY, V3_AIRSPEED, V3_SIZE = 0, 3, 7, 15, 16, 17, 18
 FLAT_PRM, FLAT_WRENCH, FLAT_SIZE = C_SIZE, C_SIZE + P_SIZE, C_SIZE + P_SIZE + 6
 
@@ -116,7 +120,7 @@ class AeroBlocks(NamedTuple):
     geom_xmat: np.ndarray
     geom_size: np.ndarray
     el_index: np.ndarray  # (2, n) int64: el_body, el_carrier
-    el_vec: np.ndarray  # (2, n, 3): el_p, el_axis
+    el_vec: np.ndarray  # (3, n, 3): el_p, el_axis, el_wake
     el_size: np.ndarray  # (2, n): el_len, el_diam
     cvel: np.ndarray
     subtree_com: np.ndarray
@@ -130,7 +134,7 @@ def aero_blocks(d_free: int, coef, prm, wp, table, gusts, normals, noise_i, roto
     vec3 = np.zeros((V3_SIZE, 3))
     flat[:C_SIZE], flat[FLAT_PRM:FLAT_WRENCH] = coef, prm
     n = n_elements
-    el_index, el_vec, el_size = np.zeros((2, n), np.int64), np.zeros((2, n, 3)), np.zeros((2, n))
+    el_index, el_vec, el_size = np.zeros((2, n), np.int64), np.zeros((3, n, 3)), np.zeros((2, n))
     blocks = AeroBlocks(d_free, flat, rot6, rot63, vec3, wp, table, gusts, normals, noise_i, rotor_site, surfaces,
                         site_xmat, geom_xpos, geom_xmat, geom_size, el_index, el_vec, el_size, cvel, subtree_com)
     return blocks, aero_arrays_of(blocks)
@@ -140,13 +144,13 @@ def aero_arrays_of(b: AeroBlocks) -> AeroArrays:
     """The ``AeroArrays`` of views into ``b``: every quantity by name, no copies."""
     return AeroArrays(
         b.d_free, b.flat[:C_SIZE], b.flat[FLAT_PRM:FLAT_WRENCH], b.rot63[R63_P_BR], b.rot63[R63_Z_BR], b.rot6[R6_SPIN],
-        b.wp, b.table, b.gusts, b.rot6[R6_NOISE], b.normals, b.noise_i, b.rot6[R6_PHI], b.rot6[R6_D_BELOW],
-        b.rot6[R6_D_ABOVE], b.rotor_site, b.surfaces, b.site_xmat, b.geom_xpos, b.geom_xmat, b.geom_size,
-        b.el_index[0], b.el_index[1], b.el_vec[0], b.el_vec[1], b.el_size[0], b.el_size[1], b.cvel, b.subtree_com,
-        b.rot6[R6_OMEGA], b.rot6[R6_OMEGA_EFF], b.rot6[R6_THRUST_FACTOR], b.rot6[R6_INDUCED], b.rot63[R63_WAKE_AXIS],
-        b.flat[FLAT_WRENCH:], b.vec3[V3_ARM_F], b.vec3[V3_WIND_BODY], b.vec3[V3_AIRSPEED], b.rot63[R63_P_IR],
-        b.rot63[R63_Z_IR], b.rot63[R63_WIND_ROTOR], b.vec3[V3_R_IB:V3_TMP], b.vec3[V3_TMP:V3_SCRATCH],
-        b.vec3[V3_SCRATCH:V3_ARM_F],
+        b.rot63[R63_DISC_X_B:R63_DISC_Y_B + 1], b.wp, b.table, b.gusts, b.rot6[R6_NOISE], b.normals, b.noise_i,
+        b.rot6[R6_PHI], b.rot6[R6_D_BELOW], b.rot6[R6_D_ABOVE], b.rotor_site, b.surfaces, b.site_xmat, b.geom_xpos,
+        b.geom_xmat, b.geom_size, b.el_index[0], b.el_index[1], b.el_vec[0], b.el_vec[1], b.el_vec[2], b.el_size[0],
+        b.el_size[1], b.cvel, b.subtree_com, b.rot6[R6_OMEGA], b.rot6[R6_OMEGA_EFF], b.rot6[R6_THRUST_FACTOR],
+        b.rot6[R6_INDUCED], b.rot63[R63_WAKE_AXIS], b.flat[FLAT_WRENCH:], b.vec3[V3_ARM_F], b.vec3[V3_WIND_BODY],
+        b.vec3[V3_AIRSPEED], b.rot63[R63_P_IR], b.rot63[R63_Z_IR], b.rot63[R63_WIND_ROTOR], b.vec3[V3_R_IB:V3_TMP],
+        b.vec3[V3_TMP:V3_SCRATCH], b.vec3[V3_SCRATCH:V3_ARM_F],
     )
 
 
@@ -179,7 +183,12 @@ def aero_step_plant(t, dt, ar, omega, ctrl_rotor, c_F, qpos, qvel, q_free, vehic
     ar.noise_i[0] = k + 1
     for j in range(6):
         ar.omega[j] = omega[j]
-        ar.omega_eff[j] = max(omega[j] * (1.0 + ar.noise_state[j]), 0.0)
+        w = max(omega[j] * (1.0 + ar.noise_state[j]), 0.0)
+        # the inflow solve starts from the last step's inflow ratio v_i / (omega R), which follows the
+        # speed noise far less than v_i does: the last v_i rescaled to this step's speed
+        if ar.omega_eff[j] > 0.0:
+            ar.induced[j] *= w / ar.omega_eff[j]
+        ar.omega_eff[j] = w
     _quat_mat(qpos, q_free + 3, R)
     p_IB = qpos[q_free:q_free + 3]
     v_IB = qvel[d_free:d_free + 3]
@@ -196,14 +205,18 @@ def aero_step_plant(t, dt, ar, omega, ctrl_rotor, c_F, qpos, qvel, q_free, vehic
             wind_at(t, ar.p_IR[j], wp, ar.table, ar.gusts, ar.wind_rotor[j])
     aero_step(ar.coef, ar.p_IR, ar.z_IR, ar.omega_eff, ar.spin, ar.phi, p_IB, v_IB, qvel[d_free + 3:d_free + 6], R,
               ar.wind_rotor, wb, ar.d_below, ar.d_above, ar.thrust_factor, ar.induced, ar.wake_axis, ar.wrench_I,
-              ar.scratch)
+              ar.scratch, ar.disc_axes_B)
     for j in range(6):
         ctrl_rotor[j] = c_F * ar.omega_eff[j] * ar.omega_eff[j] * ar.thrust_factor[j]
     for i in range(6):
         xfrc[vehicle, i] += ar.wrench_I[i]
     for i in range(3):
         ar.airspeed_B[i] = (R[0, i] * (v_IB[0] - wb[0]) + R[1, i] * (v_IB[1] - wb[1]) + R[2, i] * (v_IB[2] - wb[2]))
-    # arm segments and tool: cross-flow drag in wind plus the rotors' wake, at each element's centre
+    # arm segments and tool: cross-flow drag in wind plus the rotors' wake, at each element's centre. The
+    # wake there is refreshed every P_WAKE_PERIOD, the drag on the element's velocity every step
+    refresh_wake = t + 1e-9 >= prm[P_T_WAKE]
+    if refresh_wake:
+        prm[P_T_WAKE] = t + prm[P_WAKE_PERIOD]
     coef = ar.coef
     rho, cd, radius = coef[C_RHO], prm[P_ARM_CD], coef[C_RADIUS]
     core, growth = coef[C_WAKE_CORE], coef[C_WAKE_GROWTH]
@@ -220,12 +233,14 @@ def aero_step_plant(t, dt, ar, omega, ctrl_rotor, c_F, qpos, qvel, q_free, vehic
             air[:] = wb
         else:
             wind_at(t, p, wp, ar.table, ar.gusts, air)
-        wake_velocity_I(p, ar.p_IR, ar.z_IR, ar.wake_axis, ar.induced, radius, core, growth, F)
+        W = ar.el_wake[e]
+        if refresh_wake:
+            wake_velocity_I(p, ar.p_IR, ar.z_IR, ar.wake_axis, ar.induced, radius, core, growth, W)
         cv = ar.cvel[b]  # [angular; linear] at the subtree centre of mass of the vehicle, in I
         r0, r1, r2 = p[0] - com[0], p[1] - com[1], p[2] - com[2]
-        air[0] = cv[3] + cv[1] * r2 - cv[2] * r1 - air[0] - F[0]
-        air[1] = cv[4] + cv[2] * r0 - cv[0] * r2 - air[1] - F[1]
-        air[2] = cv[5] + cv[0] * r1 - cv[1] * r0 - air[2] - F[2]
+        air[0] = cv[3] + cv[1] * r2 - cv[2] * r1 - air[0] - W[0]
+        air[1] = cv[4] + cv[2] * r0 - cv[0] * r2 - air[1] - W[1]
+        air[2] = cv[5] + cv[0] * r1 - cv[1] * r0 - air[2] - W[2]
         cylinder_drag_I(rho, cd, ar.el_diam[e], ar.el_len[e], air, ax, F)
         b = ar.el_carrier[e]
         c0, c1, c2 = p[0] - xipos[b, 0], p[1] - xipos[b, 1], p[2] - xipos[b, 2]

@@ -28,6 +28,7 @@ import numpy as np
 from aersom_twin.aero import (
     WindField,
     aero_coefficients,
+    disc_reference_axes,
     initial_motor_noise,
     initial_rotor_phases,
     motor_noise_coefficients,
@@ -41,6 +42,8 @@ from aersom_twin.sim._aero_kernel import (
     P_RAY_PERIOD,
     P_SIZE,
     P_T_RAY,
+    P_T_WAKE,
+    P_WAKE_PERIOD,
     AeroBlocks,
     aero_arrays_of,
     aero_blocks,
@@ -51,6 +54,10 @@ from aersom_twin.sim.model import EE_LENGTH_M
 from aersom_twin.vehicle import rotor_geometry
 
 RAY_PERIOD_S = 0.02  # ground / ceiling distances refreshed at 50 Hz (the vehicle moves < 2 cm in that time)
+# the rotors' wake at the arm's elements refreshed at 200 Hz (their drag on the elements' velocity every
+# step): the wake takes ~40 ms to run from the discs to the arm (0.3 m at ~7 m/s), a delay the model leaves
+# out, and what it follows (the motors' speed noise, tau 40 ms; the arm's swing) changes far slower than 5 ms
+WAKE_PERIOD_S = 0.005
 RUN_HORIZON_S = 0.1  # the longest compiled run of steps (the wind and the draws are prepared that far)
 NORMAL_ROWS = 1024  # speed-noise draws held ahead (rows of 6)
 ARM_DRAG_STATIONS = 2  # drag elements along the soft arm
@@ -137,6 +144,10 @@ class AeroPlant:
         end_effector = config.model.end_effector
         g = rotor_geometry(robot.vehicle)
         self._geom = (np.ascontiguousarray(g.p_BR), np.ascontiguousarray(g.z_B), np.asarray(g.spin, float))
+        self._disc_axes_B = np.zeros((2, 6, 3))
+        for j in range(6):
+            disc_reference_axes(self._geom[1][j], np.eye(3)[0], np.eye(3)[1], self._disc_axes_B[0, j],
+                                self._disc_axes_B[1, j])
         self._coef = aero_coefficients(robot)
         vp = robot.vehicle
         self._cF, self._kappa = vp.thrust_coeff_N_s2, vp.torque_coeff_Nm_s2 / vp.thrust_coeff_N_s2
@@ -159,6 +170,7 @@ class AeroPlant:
         prm = np.zeros(P_SIZE)
         prm[P_NOISE_A], prm[P_NOISE_SIGMA], prm[P_ARM_CD] = a, sigma, self.robot.aero.arm_drag_coeff
         prm[P_T_RAY], prm[P_RAY_PERIOD] = -math.inf, RAY_PERIOD_S  # the first run of steps casts the rays
+        prm[P_T_WAKE], prm[P_WAKE_PERIOD] = -math.inf, WAKE_PERIOD_S  # the first step computes the wake
         phi = initial_rotor_phases(rng)
         noise = initial_motor_noise(rng, self.robot)
         self._normals = rng.standard_normal((self._rows, 6))
@@ -172,6 +184,7 @@ class AeroPlant:
                                   self._rotor_site, self._surfaces, d.site_xmat, d.geom_xpos, d.geom_xmat, m.geom_size,
                                   d.cvel, d.subtree_com, len(body))
         tel.p_BR[:], tel.z_BR[:], tel.spin[:], tel.phi[:], tel.noise_state[:] = p_BR, z_BR, spin, phi, noise
+        tel.disc_axes_B[:] = self._disc_axes_B
         tel.d_below[:], tel.d_above[:], tel.thrust_factor[:] = math.inf, math.inf, 1.0
         tel.el_body[:], tel.el_carrier[:], tel.el_p[:], tel.el_axis[:] = body, carrier, centre, axis
         tel.el_len[:], tel.el_diam[:] = length, diam
@@ -235,4 +248,5 @@ class AeroPlant:
                              w, ar.arm_F_I.copy())
 
 
-__all__ = ["AeroPlant", "AeroTelemetry", "RAY_PERIOD_S", "RUN_HORIZON_S", "drag_elements", "surface_geoms"]
+__all__ = ["AeroPlant", "AeroTelemetry", "RAY_PERIOD_S", "RUN_HORIZON_S", "WAKE_PERIOD_S", "drag_elements",
+           "surface_geoms"]
