@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from aersom_twin import experiments
-from aersom_twin.aero import aero_coefficients, aero_step, rotor_frames_I, wake_velocity_I
+from aersom_twin.aero import WindConfig, aero_coefficients, aero_step, rotor_air_step, rotor_frames_I, wake_velocity_I
 from aersom_twin.control.flight import FlightController, FlightControllerConfig
 from aersom_twin.geometry import matrix_from_quat
 from aersom_twin.mission import MissionError, load_mission_text, mission_json_schema
@@ -26,8 +26,8 @@ from aersom_twin.params import PAPER_ROBOT
 from aersom_twin.recording import Recording
 from aersom_twin.recording.replay import replay, run_mission
 from aersom_twin.sim import TwinConfig, build_twin
-from aersom_twin.sim._aero_kernel import P_T_WAKE
-from aersom_twin.sim.aero_plant import WAKE_PERIOD_S, drag_elements
+from aersom_twin.sim._aero_kernel import P_T_AIR
+from aersom_twin.sim.aero_plant import AIR_PERIOD_S, drag_elements
 from aersom_twin.vehicle import rotor_geometry
 
 from conftest import ROOT
@@ -160,7 +160,7 @@ def test_the_rotor_wake_bends_the_soft_arm_along_itself():
 
 
 def test_the_wake_on_the_arm_is_refreshed_at_its_period_and_tracks_the_rotors():
-    """The wake at each arm element is computed every WAKE_PERIOD_S (its drag on the element's velocity
+    """The wake at each arm element is computed every AIR_PERIOD_S (its drag on the element's velocity
     every step): after any number of steps the held wake differs from a fresh evaluation by little
     (the rotors and the arm move little in 5 ms), and the next refresh is due within one period."""
     twin = build_twin(TwinConfig(p_IB0_m=(0.0, 0.0, 1.5), on_stand=True, aerodynamics=True), hover=False,
@@ -171,8 +171,8 @@ def test_the_wake_on_the_arm_is_refreshed_at_its_period_and_tracks_the_rotors():
     fresh = np.zeros(3)
     for _ in range(23):  # odd counts of 1 ms steps: held values from 0 to 4 ms old
         twin.step(0.003)
-        next_refresh = ar.prm[P_T_WAKE] - twin.time_s
-        assert -1e-9 < next_refresh <= WAKE_PERIOD_S + 1e-9
+        next_refresh = ar.prm[P_T_AIR] - twin.time_s
+        assert -1e-9 < next_refresh <= AIR_PERIOD_S + 1e-9
         for e in range(ar.el_body.shape[0]):
             b = ar.el_body[e]
             R = twin.data.xmat[b].reshape(3, 3)
@@ -182,6 +182,38 @@ def test_the_wake_on_the_arm_is_refreshed_at_its_period_and_tracks_the_rotors():
             held = ar.el_wake[e]
             assert np.linalg.norm(held) > 0.5  # every element sits in some wake (m/s)
             assert np.linalg.norm(held - fresh) < 0.02 * np.linalg.norm(fresh)
+
+
+def test_vibration_acts_every_step_and_the_held_air_tracks_a_fresh_evaluation():
+    """In a 5 m/s wind: the unbalance and blade pass change the wrench and the thrust every physics step,
+    while what follows the airspeed is held between refreshes (AIR_PERIOD_S) and differs from a fresh
+    ``rotor_air_step`` on the current state by a small fraction of itself."""
+    twin = build_twin(TwinConfig(p_IB0_m=(0.0, 0.0, 1.5), on_stand=True, aerodynamics=True,
+                                 wind=WindConfig(mean_m_s=(5.0, 0.0, 0.0))), hover=False)
+    twin.set_command(rotor_speed_cmd_rad_s=twin.hover_rotor_speeds())
+    ar = twin.aero._tel
+    twin.step(0.5)
+    coef = ar.coef
+    held_changes = vibration_changes = 0
+    for _ in range(40):
+        before_air, before = ar.wrench_air_I.copy(), ar.wrench_I.copy()
+        twin.step()
+        vibration_changes += not np.array_equal(before - before_air, ar.wrench_I - ar.wrench_air_I)
+        held_changes += not np.array_equal(before_air, ar.wrench_air_I)
+        # a fresh evaluation of the held part on this step's state
+        d, a = twin.data, twin.addr
+        R = twin.data.xmat[a.vehicle].reshape(3, 3).copy()
+        p_IB, v_IB = d.qpos[a.q_free:a.q_free + 3], d.qvel[a.d_free:a.d_free + 3]
+        w_B = d.qvel[a.d_free + 3:a.d_free + 6]
+        p_IR, z_IR = np.empty((6, 3)), np.empty((6, 3))
+        rotor_frames_I(p_IB, R, ar.p_BR, ar.z_BR, p_IR, z_IR)
+        f, vi, e, w = np.empty(6), ar.induced.copy(), np.empty((6, 3)), np.empty(6)
+        rotor_air_step(coef, p_IR, z_IR, ar.omega_eff, ar.spin, p_IB, v_IB, w_B, R, np.tile(ar.wind_body_I, (6, 1)),
+                       ar.wind_body_I, ar.d_below, ar.d_above, f, vi, e, w, np.empty((8, 3)))
+        assert np.linalg.norm(w[:3] - ar.wrench_air_I[:3]) < 0.01 * np.linalg.norm(w[:3])  # ~13 N of drag
+        assert np.max(np.abs(f - ar.thrust_factor_air)) < 1e-3
+    assert vibration_changes == 40  # every step
+    assert 40 * 0.001 / AIR_PERIOD_S - 1 <= held_changes <= 40 * 0.001 / AIR_PERIOD_S + 1  # once a period
 
 
 TURBULENT = """

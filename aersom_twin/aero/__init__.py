@@ -21,12 +21,14 @@ Integration into the plant (what a physics step needs; nothing here touches MuJo
 3. Per physics step, in the kernel: ``motor_noise_step``; omega_eff = omega (1 + noise);
    ``rotor_frames_I``; ``wind_at`` at the 6 hubs and the body (and ``wind_at_points`` along the arm);
    two ray casts per rotor from its hub, along -z_R and +z_R, against the scene only (not the robot's
-   own arm, whose wake blockage is no ground effect), miss -> inf; ``aero_step`` (its ``disc_axes_B``:
-   the discs' unbalance axes fixed in B, rotated rather than projected); rotor thrust =
-   c_F omega_eff^2 thrust_factor; add ``wrench_I`` at the centre of mass (xfrc_applied); for arm
-   segments, air = wind + ``wake_velocity_I`` (the plant refreshes the wake at 200 Hz: sim/aero_plant.py
-   ``WAKE_PERIOD_S``) and ``cylinder_drag_I``; ``rotor_phase_step``; after the
-   steps the Python side calls ``wind.step`` for the elapsed time (or sets its clock by stepping).
+   own arm, whose wake blockage is no ground effect), miss -> inf; ``aero_step``, which is
+   ``rotor_air_step`` (what follows the airspeed) then ``vibration_step`` (what follows the rotor angle:
+   blade pass, unbalance; its ``disc_axes_B``: the discs' unbalance axes fixed in B, rotated rather than
+   projected); rotor thrust = c_F omega_eff^2 thrust_factor; add ``wrench_I`` at the centre of mass
+   (xfrc_applied); for arm segments, air = wind + ``wake_velocity_I`` and ``cylinder_drag_I``;
+   ``rotor_phase_step``; after the steps the Python side calls ``wind.step`` for the elapsed time (or sets
+   its clock by stepping). The twin's plant calls ``rotor_air_step``, the wind and the wake at 200 Hz and
+   holds them, the rest every step (sim/aero_plant.py ``AIR_PERIOD_S`` says why).
 4. Recording: a ``/wind`` channel per controller tick: t_s, wind at the body (3, I), airspeed of the body
    (3, B), thrust factors (6,), induced velocities (6,), the aero wrench (6, I).
 """
@@ -40,7 +42,7 @@ _EXPORTS = {
     "coefficients": ("C_SIZE", "aero_coefficients", "hover_induced_velocity_m_s"),
     "proximity": ("ceiling_effect_ratio", "ground_effect_ratio"),
     "rotor": ("inflow_thrust_factor", "rolling_moment", "rotor_drag_force"),
-    "step": ("aero_step", "rotor_frames_I"),
+    "step": ("aero_step", "rotor_air_step", "rotor_frames_I", "vibration_step"),
     "vibration": ("blade_pass_factor", "disc_reference_axes", "imbalance_force", "initial_motor_noise",
                   "initial_rotor_phases", "motor_noise_coefficients", "motor_noise_step", "rotor_phase_step"),
     "wake": ("wake_speed", "wake_velocity_I"),
@@ -51,6 +53,8 @@ __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())
 
 __all__ = [
     "aero_step",
+    "rotor_air_step",
+    "vibration_step",
     "aero_coefficients",
     "C_SIZE",
     "rotor_frames_I",

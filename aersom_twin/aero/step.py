@@ -3,7 +3,9 @@
 ``aero_step`` combines the laws of rotor.py, proximity.py, body.py and vibration.py. The rotor thrust
 itself stays the plant's (c_F omega^2 on the rotor actuators); the caller multiplies it by the returned
 factor. The returned wrench is everything else: H-forces and unbalance forces at the hubs (with their
-moments about the body point), rolling moments, airframe drag.
+moments about the body point), rolling moments, airframe drag. ``aero_step`` is ``rotor_air_step`` (what
+follows the airspeed) then ``vibration_step`` (what follows the rotor angles), which a plant may call at
+different rates.
 """
 
 from __future__ import annotations
@@ -73,24 +75,35 @@ def aero_step(coef, p_IR, z_IR, omega_rad_s, spin, phi_rad, p_IB, v_IB, omega_IB
     optional: each disc's reference axes in B (``disc_reference_axes`` of ``z_BR`` with B's x and y axes),
     fixed on the airframe, so a caller stepping often rotates them instead of projecting every step (the
     same axes to ~1e-16).
+
+    It is ``rotor_air_step`` (what follows the airspeed: inflow, proximity, drag) then ``vibration_step``
+    (what follows the rotor angle: blade pass, unbalance); a plant may run the first at a lower rate.
     """
+    if scratch is None:
+        scratch = np.empty((8, 3))
+    rotor_air_step(coef, p_IR, z_IR, omega_rad_s, spin, p_IB, v_IB, omega_IB_B, R_IB, wind_rotor_I, wind_body_I,
+                   d_below_m, d_above_m, thrust_factor, induced_m_s, wake_axis_I, wrench_I, scratch)
+    vibration_step(coef, p_IR, z_IR, omega_rad_s, phi_rad, p_IB, R_IB, thrust_factor, wrench_I, thrust_factor,
+                   wrench_I, scratch, disc_axes_B)
+
+
+@njit(**_JIT)
+def rotor_air_step(coef, p_IR, z_IR, omega_rad_s, spin, p_IB, v_IB, omega_IB_B, R_IB, wind_rotor_I, wind_body_I,
+                   d_below_m, d_above_m, thrust_factor, induced_m_s, wake_axis_I, wrench_I, scratch):
+    """The part of ``aero_step`` that follows the airspeed (arguments as there; ``scratch`` (8, 3) required):
+    ``thrust_factor`` without the blade-pass ripple (inflow, ground and ceiling effect), ``induced_m_s``,
+    ``wake_axis_I``, and ``wrench_I`` without the unbalance (H-forces, rolling moments, airframe drag)."""
     rho, R = coef[C_RHO], coef[C_RADIUS]
     ct0, s2, th = coef[C_CT0], coef[C_S2], coef[C_THETA75]
-    k_h, k_roll, unb = coef[C_KH], coef[C_KROLL], coef[C_UNBALANCE]
+    k_h, k_roll = coef[C_KH], coef[C_KROLL]
     inflow_on = coef[C_INFLOW_ON] != 0.0
     for i in range(6):
         wrench_I[i] = 0.0
-    # body angular velocity in I; body axes in I for the disc reference axes
+    # body angular velocity in I
     w0 = R_IB[0, 0] * omega_IB_B[0] + R_IB[0, 1] * omega_IB_B[1] + R_IB[0, 2] * omega_IB_B[2]
     w1 = R_IB[1, 0] * omega_IB_B[0] + R_IB[1, 1] * omega_IB_B[1] + R_IB[1, 2] * omega_IB_B[2]
     w2 = R_IB[2, 0] * omega_IB_B[0] + R_IB[2, 1] * omega_IB_B[1] + R_IB[2, 2] * omega_IB_B[2]
-    if scratch is None:
-        scratch = np.empty((8, 3))
-    x_B, y_B, va, vp, F, xr, yr, vb = (scratch[0], scratch[1], scratch[2], scratch[3], scratch[4], scratch[5],
-                                        scratch[6], scratch[7])
-    for i in range(3):
-        x_B[i] = R_IB[i, 0]
-        y_B[i] = R_IB[i, 1]
+    va, vp, F, vb = scratch[2], scratch[3], scratch[4], scratch[7]
     for j in range(p_IR.shape[0]):
         z = z_IR[j]
         r0, r1, r2 = p_IR[j, 0] - p_IB[0], p_IR[j, 1] - p_IB[1], p_IR[j, 2] - p_IB[2]
@@ -104,7 +117,7 @@ def aero_step(coef, p_IR, z_IR, omega_rad_s, spin, phi_rad, p_IB, v_IB, omega_IB
         V = math.sqrt(vp[0] * vp[0] + vp[1] * vp[1] + vp[2] * vp[2])
         om = omega_rad_s[j]
         if inflow_on:
-            f, vi = inflow_thrust_factor(V, ax, om, R, ct0, s2, th, induced_m_s[j])  # from the last step's
+            f, vi = inflow_thrust_factor(V, ax, om, R, ct0, s2, th, induced_m_s[j])  # from the last solve's
         else:
             f, vi = 1.0, om * R * math.sqrt(ct0 / 2.0)  # hover momentum theory
         # no surface on the axis (inf): the ratio is exactly 1, skip its divisions
@@ -112,8 +125,6 @@ def aero_step(coef, p_IR, z_IR, omega_rad_s, spin, phi_rad, p_IB, v_IB, omega_IB
             f *= ground_effect_ratio(d_below_m[j], R, coef[C_GE_CAP], V, vi)
         if coef[C_CE_ON] != 0.0 and d_above_m[j] < math.inf:
             f *= ceiling_effect_ratio(d_above_m[j], R, coef[C_CE_K1], coef[C_CE_K2], coef[C_CE_CAP])
-        cos_phi, sin_phi = math.cos(phi_rad[j]), math.sin(phi_rad[j])  # one sincos for blade pass and unbalance
-        f *= blade_pass_factor_cos(coef[C_RIPPLE], coef[C_BLADES], cos_phi)
         thrust_factor[j] = f
         induced_m_s[j] = vi
         # the air leaves the disc with the airspeed reversed plus the induced velocity along -z
@@ -123,20 +134,9 @@ def aero_step(coef, p_IR, z_IR, omega_rad_s, spin, phi_rad, p_IB, v_IB, omega_IB
             wake_axis_I[j, 0], wake_axis_I[j, 1], wake_axis_I[j, 2] = e0 / en, e1 / en, e2 / en
         else:
             wake_axis_I[j, 0], wake_axis_I[j, 1], wake_axis_I[j, 2] = -z[0], -z[1], -z[2]
-        # hub forces: H-force opposing the in-plane airspeed, and the unbalance
+        # H-force opposing the in-plane airspeed at the hub, and the rolling moment
         for i in range(3):
             F[i] = -k_h * om * vp[i]
-        if unb != 0.0:
-            if disc_axes_B is None:
-                disc_reference_axes(z, x_B, y_B, xr, yr)
-            else:
-                xb, yb = disc_axes_B[0, j], disc_axes_B[1, j]
-                for i in range(3):
-                    xr[i] = R_IB[i, 0] * xb[0] + R_IB[i, 1] * xb[1] + R_IB[i, 2] * xb[2]
-                    yr[i] = R_IB[i, 0] * yb[0] + R_IB[i, 1] * yb[1] + R_IB[i, 2] * yb[2]
-            imbalance_force_cs(unb, om, cos_phi, sin_phi, xr, yr, xr)  # xr reused as the force
-            for i in range(3):
-                F[i] += xr[i]
         for i in range(3):
             wrench_I[i] += F[i]
         wrench_I[3] += r1 * F[2] - r2 * F[1] + spin[j] * k_roll * om * vp[0]
@@ -149,6 +149,41 @@ def aero_step(coef, p_IR, z_IR, omega_rad_s, spin, phi_rad, p_IB, v_IB, omega_IB
     body_drag_B(rho, coef[C_CDA_X], coef[C_CDA_Y], coef[C_CDA_Z], vb, F)
     for i in range(3):
         wrench_I[i] += R_IB[i, 0] * F[0] + R_IB[i, 1] * F[1] + R_IB[i, 2] * F[2]
+
+
+@njit(**_JIT)
+def vibration_step(coef, p_IR, z_IR, omega_rad_s, phi_rad, p_IB, R_IB, thrust_factor_air, wrench_air_I,
+                   thrust_factor, wrench_I, scratch, disc_axes_B=None):
+    """The part of ``aero_step`` that follows the rotor angles ``phi_rad``: ``thrust_factor`` (n,) =
+    ``thrust_factor_air`` (``rotor_air_step``'s) times the blade-pass ripple, and ``wrench_I`` (6,) =
+    ``wrench_air_I`` plus each hub's unbalance force with its moment about ``p_IB`` (the outputs may be
+    the inputs). Other arguments as in ``aero_step``; ``scratch`` (8, 3) required."""
+    unb = coef[C_UNBALANCE]
+    x_B, y_B, F, yr = scratch[0], scratch[1], scratch[5], scratch[6]
+    for i in range(3):
+        x_B[i] = R_IB[i, 0]
+        y_B[i] = R_IB[i, 1]
+    for i in range(6):
+        wrench_I[i] = wrench_air_I[i]
+    for j in range(p_IR.shape[0]):
+        cos_phi, sin_phi = math.cos(phi_rad[j]), math.sin(phi_rad[j])  # one sincos for blade pass and unbalance
+        thrust_factor[j] = thrust_factor_air[j] * blade_pass_factor_cos(coef[C_RIPPLE], coef[C_BLADES], cos_phi)
+        if unb == 0.0:
+            continue
+        if disc_axes_B is None:
+            disc_reference_axes(z_IR[j], x_B, y_B, F, yr)
+        else:
+            xb, yb = disc_axes_B[0, j], disc_axes_B[1, j]
+            for i in range(3):
+                F[i] = R_IB[i, 0] * xb[0] + R_IB[i, 1] * xb[1] + R_IB[i, 2] * xb[2]
+                yr[i] = R_IB[i, 0] * yb[0] + R_IB[i, 1] * yb[1] + R_IB[i, 2] * yb[2]
+        imbalance_force_cs(unb, omega_rad_s[j], cos_phi, sin_phi, F, yr, F)  # F: the x axis, then the force
+        r0, r1, r2 = p_IR[j, 0] - p_IB[0], p_IR[j, 1] - p_IB[1], p_IR[j, 2] - p_IB[2]
+        for i in range(3):
+            wrench_I[i] += F[i]
+        wrench_I[3] += r1 * F[2] - r2 * F[1]
+        wrench_I[4] += r2 * F[0] - r0 * F[2]
+        wrench_I[5] += r0 * F[1] - r1 * F[0]
 
 
 @njit(**_JIT)

@@ -1,7 +1,8 @@
 """The twin's aerodynamics per physics step (numba, nopython), called by ``_kernels.twin_steps``
 when the twin flies in air: motor-speed noise, the wind at the rotor hubs and the body, ``aero_step``
-(thrust factors, induced velocities, wake axes, the aerodynamic wrench on the vehicle), the rotor
-thrust c_F omega_eff^2 thrust_factor on the rotor actuators, the wrench at the vehicle's centre of
+in its two parts (``rotor_air_step`` every ``P_AIR_PERIOD``: thrust factors, induced velocities, wake
+axes, the wrench that follows the airspeed; ``vibration_step`` every step: blade pass and unbalance), the
+rotor thrust c_F omega_eff^2 thrust_factor on the rotor actuators, the wrench at the vehicle's centre of
 mass (``xfrc_applied``), cross-flow drag of the arm's segments and the tool in wind plus rotor wake,
 and the rotor angles. ``AeroArrays`` is the record it works on, every quantity by name; the call passes
 ``AeroBlocks``, the same memory in 20 arrays and ``d_free`` (``aero_views`` names the parts again inside
@@ -18,11 +19,12 @@ import numpy as np
 from numba import njit
 
 from aersom_twin.aero import (
-    aero_step,
     cylinder_drag_I,
     motor_noise_step,
+    rotor_air_step,
     rotor_frames_I,
     rotor_phase_step,
+    vibration_step,
     wake_velocity_I,
     wind_at,
 )
@@ -34,8 +36,8 @@ _JIT = dict(cache=True, error_model="numpy")
 _MESH = 7  # mjtGeom.mjGEOM_MESH
 
 # AeroArrays.prm indices: motor-noise a and sigma, arm drag coefficient, next ray cast time, ray period,
-# next wake refresh time, wake refresh period
-P_NOISE_A, P_NOISE_SIGMA, P_ARM_CD, P_T_RAY, P_RAY_PERIOD, P_T_WAKE, P_WAKE_PERIOD, P_SIZE = range(8)
+# next refresh of what follows the airspeed (rotor_air_step, the wind, the wake at the arm), its period
+P_NOISE_A, P_NOISE_SIGMA, P_ARM_CD, P_T_RAY, P_RAY_PERIOD, P_T_AIR, P_AIR_PERIOD, P_SIZE = range(8)
 
 
 class AeroArrays(NamedTuple):
@@ -75,10 +77,13 @@ class AeroArrays(NamedTuple):
     # outputs of the last step (telemetry) and scratch
     omega: np.ndarray  # (6,) the motors' state of the step (rad/s)
     omega_eff: np.ndarray  # (6,) with the speed noise
-    thrust_factor: np.ndarray  # (6,)
-    induced: np.ndarray  # (6,)
+    thrust_factor: np.ndarray  # (6,) with the blade-pass ripple (this step's)
+    thrust_factor_air: np.ndarray  # (6,) without it (the last refresh's: aero.rotor_air_step)
+    omega_air: np.ndarray  # (6,) omega_eff at the last refresh
+    induced: np.ndarray  # (6,) (the last refresh's)
     wake_axis: np.ndarray  # (6, 3)
-    wrench_I: np.ndarray  # (6,) aero_step's wrench about the vehicle's centre of mass, in I
+    wrench_I: np.ndarray  # (6,) aero_step's wrench about the vehicle's centre of mass, in I (this step's)
+    wrench_air_I: np.ndarray  # (6,) its part without the unbalance (the last refresh's)
     arm_F_I: np.ndarray  # (3,) total drag on the arm and tool, in I
     wind_body_I: np.ndarray  # (3,)
     airspeed_B: np.ndarray  # (3,) the vehicle's velocity minus the wind, in B
@@ -93,18 +98,18 @@ class AeroArrays(NamedTuple):
 # AeroBlocks.rot6 rows, one (6,) per rotor quantity; rot63 slabs (6, 3); vec3 first rows of each (k, 3)
 # part; flat: the coefficients, prm, then wrench_I
 (R6_SPIN, R6_NOISE, R6_PHI, R6_D_BELOW, R6_D_ABOVE, R6_OMEGA, R6_OMEGA_EFF, R6_THRUST_FACTOR, R6_INDUCED,
- R6_SIZE) = range(10)
+ R6_THRUST_FACTOR_AIR, R6_OMEGA_AIR, R6_SIZE) = range(12)
 (R63_P_BR, R63_Z_BR, R63_WAKE_AXIS, R63_P_IR, R63_Z_IR, R63_WIND_ROTOR, R63_DISC_X_B, R63_DISC_Y_B,
  R63_SIZE) = range(9)
 V3_R_IB, V3_TMP, V3_SCRATCH, V3_ARM_F, V3_WIND_BODY, V3_AIRSPEED, V3_SIZE = 0, 3, 7, 15, 16, 17, 18
-FLAT_PRM, FLAT_WRENCH, FLAT_SIZE = C_SIZE, C_SIZE + P_SIZE, C_SIZE + P_SIZE + 6
+FLAT_PRM, FLAT_WRENCH, FLAT_WRENCH_AIR, FLAT_SIZE = C_SIZE, C_SIZE + P_SIZE, C_SIZE + P_SIZE + 6, C_SIZE + P_SIZE + 12
 
 
 class AeroBlocks(NamedTuple):
     """``AeroArrays``' memory as the kernel call takes it: quantities of one shape stacked (indices above)."""
 
     d_free: int
-    flat: np.ndarray  # (FLAT_SIZE,) coef, prm, wrench_I
+    flat: np.ndarray  # (FLAT_SIZE,) coef, prm, wrench_I, wrench_air_I
     rot6: np.ndarray  # (R6_SIZE, 6)
     rot63: np.ndarray  # (R63_SIZE, 6, 3)
     vec3: np.ndarray  # (V3_SIZE, 3): R_IB, tmp, scratch, arm_F_I, wind_body_I, airspeed_B
@@ -148,7 +153,8 @@ def aero_arrays_of(b: AeroBlocks) -> AeroArrays:
         b.rot6[R6_PHI], b.rot6[R6_D_BELOW], b.rot6[R6_D_ABOVE], b.rotor_site, b.surfaces, b.site_xmat, b.geom_xpos,
         b.geom_xmat, b.geom_size, b.el_index[0], b.el_index[1], b.el_vec[0], b.el_vec[1], b.el_vec[2], b.el_size[0],
         b.el_size[1], b.cvel, b.subtree_com, b.rot6[R6_OMEGA], b.rot6[R6_OMEGA_EFF], b.rot6[R6_THRUST_FACTOR],
-        b.rot6[R6_INDUCED], b.rot63[R63_WAKE_AXIS], b.flat[FLAT_WRENCH:], b.vec3[V3_ARM_F], b.vec3[V3_WIND_BODY],
+        b.rot6[R6_THRUST_FACTOR_AIR], b.rot6[R6_OMEGA_AIR], b.rot6[R6_INDUCED], b.rot63[R63_WAKE_AXIS],
+        b.flat[FLAT_WRENCH:FLAT_WRENCH_AIR], b.flat[FLAT_WRENCH_AIR:], b.vec3[V3_ARM_F], b.vec3[V3_WIND_BODY],
         b.vec3[V3_AIRSPEED], b.rot63[R63_P_IR], b.rot63[R63_Z_IR], b.rot63[R63_WIND_ROTOR], b.vec3[V3_R_IB:V3_TMP],
         b.vec3[V3_TMP:V3_SCRATCH], b.vec3[V3_SCRATCH:V3_ARM_F],
     )
@@ -183,40 +189,45 @@ def aero_step_plant(t, dt, ar, omega, ctrl_rotor, c_F, qpos, qvel, q_free, vehic
     ar.noise_i[0] = k + 1
     for j in range(6):
         ar.omega[j] = omega[j]
-        w = max(omega[j] * (1.0 + ar.noise_state[j]), 0.0)
-        # the inflow solve starts from the last step's inflow ratio v_i / (omega R), which follows the
-        # speed noise far less than v_i does: the last v_i rescaled to this step's speed
-        if ar.omega_eff[j] > 0.0:
-            ar.induced[j] *= w / ar.omega_eff[j]
-        ar.omega_eff[j] = w
+        ar.omega_eff[j] = max(omega[j] * (1.0 + ar.noise_state[j]), 0.0)
     _quat_mat(qpos, q_free + 3, R)
     p_IB = qpos[q_free:q_free + 3]
     v_IB = qvel[d_free:d_free + 3]
     rotor_frames_I(p_IB, R, ar.p_BR, ar.z_BR, ar.p_IR, ar.z_IR)
     wp = ar.wp
     wb = ar.wind_body_I
-    wind_at(t, p_IB, wp, ar.table, ar.gusts, wb)
     # no shear and no frozen field moving past: the same wind everywhere (exactly what wind_at gives)
     uniform = wp[WP_SHEAR] == 0.0 and (wp[WP_V] == 0.0 or (wp[WP_TURB] == 0.0 and ar.gusts.shape[0] == 0))
-    for j in range(6):
-        if uniform:
-            ar.wind_rotor[j, :] = wb
-        else:
-            wind_at(t, ar.p_IR[j], wp, ar.table, ar.gusts, ar.wind_rotor[j])
-    aero_step(ar.coef, ar.p_IR, ar.z_IR, ar.omega_eff, ar.spin, ar.phi, p_IB, v_IB, qvel[d_free + 3:d_free + 6], R,
-              ar.wind_rotor, wb, ar.d_below, ar.d_above, ar.thrust_factor, ar.induced, ar.wake_axis, ar.wrench_I,
-              ar.scratch, ar.disc_axes_B)
+    # what follows the airspeed (the wind, inflow, ground and ceiling effect, H-forces, drag, the wake at the
+    # arm) every P_AIR_PERIOD; what follows the rotor angle (blade pass, unbalance) and the speed noise every
+    # step (sim/aero_plant.py AIR_PERIOD_S says why)
+    refresh = t + 1e-9 >= prm[P_T_AIR]
+    if refresh:
+        prm[P_T_AIR] = t + prm[P_AIR_PERIOD]
+        wind_at(t, p_IB, wp, ar.table, ar.gusts, wb)
+        for j in range(6):
+            if uniform:
+                ar.wind_rotor[j, :] = wb
+            else:
+                wind_at(t, ar.p_IR[j], wp, ar.table, ar.gusts, ar.wind_rotor[j])
+            # each inflow solve starts from the last one's inflow ratio v_i / (omega R), which follows the
+            # speed noise far less than v_i does: the last v_i rescaled to this speed
+            if ar.omega_air[j] > 0.0:
+                ar.induced[j] *= ar.omega_eff[j] / ar.omega_air[j]
+            ar.omega_air[j] = ar.omega_eff[j]
+        rotor_air_step(ar.coef, ar.p_IR, ar.z_IR, ar.omega_eff, ar.spin, p_IB, v_IB, qvel[d_free + 3:d_free + 6], R,
+                       ar.wind_rotor, wb, ar.d_below, ar.d_above, ar.thrust_factor_air, ar.induced, ar.wake_axis,
+                       ar.wrench_air_I, ar.scratch)
+    vibration_step(ar.coef, ar.p_IR, ar.z_IR, ar.omega_eff, ar.phi, p_IB, R, ar.thrust_factor_air, ar.wrench_air_I,
+                   ar.thrust_factor, ar.wrench_I, ar.scratch, ar.disc_axes_B)
     for j in range(6):
         ctrl_rotor[j] = c_F * ar.omega_eff[j] * ar.omega_eff[j] * ar.thrust_factor[j]
     for i in range(6):
         xfrc[vehicle, i] += ar.wrench_I[i]
     for i in range(3):
         ar.airspeed_B[i] = (R[0, i] * (v_IB[0] - wb[0]) + R[1, i] * (v_IB[1] - wb[1]) + R[2, i] * (v_IB[2] - wb[2]))
-    # arm segments and tool: cross-flow drag in wind plus the rotors' wake, at each element's centre. The
-    # wake there is refreshed every P_WAKE_PERIOD, the drag on the element's velocity every step
-    refresh_wake = t + 1e-9 >= prm[P_T_WAKE]
-    if refresh_wake:
-        prm[P_T_WAKE] = t + prm[P_WAKE_PERIOD]
+    # arm segments and tool: cross-flow drag in wind plus the rotors' wake, at each element's centre (the wake
+    # refreshed with the rest of the air, the drag on the element's velocity every step)
     coef = ar.coef
     rho, cd, radius = coef[C_RHO], prm[P_ARM_CD], coef[C_RADIUS]
     core, growth = coef[C_WAKE_CORE], coef[C_WAKE_GROWTH]
@@ -234,7 +245,7 @@ def aero_step_plant(t, dt, ar, omega, ctrl_rotor, c_F, qpos, qvel, q_free, vehic
         else:
             wind_at(t, p, wp, ar.table, ar.gusts, air)
         W = ar.el_wake[e]
-        if refresh_wake:
+        if refresh:
             wake_velocity_I(p, ar.p_IR, ar.z_IR, ar.wake_axis, ar.induced, radius, core, growth, W)
         cv = ar.cvel[b]  # [angular; linear] at the subtree centre of mass of the vehicle, in I
         r0, r1, r2 = p[0] - com[0], p[1] - com[1], p[2] - com[2]

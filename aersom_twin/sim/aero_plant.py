@@ -10,8 +10,9 @@ speed noise. At the start of a run, once ``RAY_PERIOD_S`` (50 Hz) has passed, tw
 (compiled: ``_aero_kernel.rays_if_due``) from its hub along -z_R and +z_R against the scene's surfaces
 only (``mju_rayGeom`` / ``mj_rayMesh`` per surface geom: the robot's own geoms, and objects thinner
 than a rotor radius, a cable, give no ground effect); the distance handed to the kernel is the one along
-the axis to the surface hit (aersom_twin/aero/proximity.py says why not the perpendicular one). ``telemetry()`` gives
-the last step's values for the ``/wind`` channel.
+the axis to the surface hit (aersom_twin/aero/proximity.py says why not the perpendicular one). In
+the steps, what follows the airspeed is refreshed every ``AIR_PERIOD_S`` and what follows the rotor
+angles every step (see there). ``telemetry()`` gives the last step's values for the ``/wind`` channel.
 
 Randomness: the ``SeedSequence`` given to ``reset`` (the twin's fifth stream), split into the wind's
 turbulence and the rotors' vibration (initial rotor angles, speed-noise states and draws).
@@ -36,14 +37,14 @@ from aersom_twin.aero import (
 from aersom_twin.aero.wind import WP_MX, WP_MZ, WP_TURB, GustConfig, WindConfig
 from aersom_twin.params import RobotParams
 from aersom_twin.sim._aero_kernel import (
+    P_AIR_PERIOD,
     P_ARM_CD,
     P_NOISE_A,
     P_NOISE_SIGMA,
     P_RAY_PERIOD,
     P_SIZE,
+    P_T_AIR,
     P_T_RAY,
-    P_T_WAKE,
-    P_WAKE_PERIOD,
     AeroBlocks,
     aero_arrays_of,
     aero_blocks,
@@ -54,10 +55,14 @@ from aersom_twin.sim.model import EE_LENGTH_M
 from aersom_twin.vehicle import rotor_geometry
 
 RAY_PERIOD_S = 0.02  # ground / ceiling distances refreshed at 50 Hz (the vehicle moves < 2 cm in that time)
-# the rotors' wake at the arm's elements refreshed at 200 Hz (their drag on the elements' velocity every
-# step): the wake takes ~40 ms to run from the discs to the arm (0.3 m at ~7 m/s), a delay the model leaves
-# out, and what it follows (the motors' speed noise, tau 40 ms; the arm's swing) changes far slower than 5 ms
-WAKE_PERIOD_S = 0.005
+# What follows the airspeed is refreshed at 200 Hz and held between: the wind, each rotor's inflow, ground and
+# ceiling effect, H-force and rolling moment, the airframe drag, and the rotors' wake at the arm's elements.
+# What follows the rotor angle (blade pass at ~140 Hz, unbalance at ~70 Hz in hover), the motors' speed
+# noise and the drag on the arm elements' velocity are computed every step. The held quantities follow the
+# vehicle's airspeed (it changes by < 1 cm/s in 5 ms in hover, flight and a 5 m/s wind), the speed noise
+# (tau 40 ms) and the arm's swing; the wake itself takes ~40 ms to run from the discs to the arm (0.3 m at
+# ~7 m/s), a delay the model leaves out.
+AIR_PERIOD_S = 0.005
 RUN_HORIZON_S = 0.1  # the longest compiled run of steps (the wind and the draws are prepared that far)
 NORMAL_ROWS = 1024  # speed-noise draws held ahead (rows of 6)
 ARM_DRAG_STATIONS = 2  # drag elements along the soft arm
@@ -170,7 +175,7 @@ class AeroPlant:
         prm = np.zeros(P_SIZE)
         prm[P_NOISE_A], prm[P_NOISE_SIGMA], prm[P_ARM_CD] = a, sigma, self.robot.aero.arm_drag_coeff
         prm[P_T_RAY], prm[P_RAY_PERIOD] = -math.inf, RAY_PERIOD_S  # the first run of steps casts the rays
-        prm[P_T_WAKE], prm[P_WAKE_PERIOD] = -math.inf, WAKE_PERIOD_S  # the first step computes the wake
+        prm[P_T_AIR], prm[P_AIR_PERIOD] = -math.inf, AIR_PERIOD_S  # the first step computes the air
         phi = initial_rotor_phases(rng)
         noise = initial_motor_noise(rng, self.robot)
         self._normals = rng.standard_normal((self._rows, 6))
@@ -185,7 +190,7 @@ class AeroPlant:
                                   d.cvel, d.subtree_com, len(body))
         tel.p_BR[:], tel.z_BR[:], tel.spin[:], tel.phi[:], tel.noise_state[:] = p_BR, z_BR, spin, phi, noise
         tel.disc_axes_B[:] = self._disc_axes_B
-        tel.d_below[:], tel.d_above[:], tel.thrust_factor[:] = math.inf, math.inf, 1.0
+        tel.d_below[:], tel.d_above[:], tel.thrust_factor[:], tel.thrust_factor_air[:] = math.inf, math.inf, 1.0, 1.0
         tel.el_body[:], tel.el_carrier[:], tel.el_p[:], tel.el_axis[:] = body, carrier, centre, axis
         tel.el_len[:], tel.el_diam[:] = length, diam
         self._use(blocks)
@@ -211,6 +216,7 @@ class AeroPlant:
     def _use(self, blocks: AeroBlocks) -> None:
         """``blocks`` for the kernel (``arrays``) and, named, for the telemetry (``_tel``: views of them)."""
         self._blocks, self._tel, self.arrays = blocks, aero_arrays_of(blocks), tuple(blocks)
+        self._tel.prm[P_T_AIR] = -math.inf  # a wind set or a gust added is felt from the next step on
 
     def before_run(self, t_s: float) -> float:
         """Make the arrays valid for a compiled run of steps from ``t_s``; returns the time the run must
@@ -248,5 +254,5 @@ class AeroPlant:
                              w, ar.arm_F_I.copy())
 
 
-__all__ = ["AeroPlant", "AeroTelemetry", "RAY_PERIOD_S", "RUN_HORIZON_S", "WAKE_PERIOD_S", "drag_elements",
+__all__ = ["AeroPlant", "AeroTelemetry", "RAY_PERIOD_S", "RUN_HORIZON_S", "AIR_PERIOD_S", "drag_elements",
            "surface_geoms"]
