@@ -44,22 +44,27 @@ def mj_step_per_s(duration_s: float = 2.0, config: ModelConfig | None = None, cp
     return n / busy
 
 
+HOVER_WINDOW_S = 0.5  # open loop, a twin drifts off hover (1 m in 5 s) and falls after ~20 s: restarted this often
+
+
 def aero_overhead_pct(duration_s: float = 2.0, robot: RobotParams = PAPER_ROBOT) -> float:
     """Plant cost with aerodynamics on over off, in percent: two twins of the full model (gripper,
     soft arm) hovering in calm air on held rotor commands (no controllers: the plant alone), stepped
     side by side in the runner's 5 ms ticks, 0.05 s bursts alternating; each twin's fastest burst of
-    CPU time counts (a busy shared machine slows bursts, never speeds them up). ``duration_s``: CPU
-    time spent measuring, both together."""
+    CPU time counts (a busy shared machine slows bursts, never speeds them up). Each twin restarts at
+    hover (same seed, rotors at hover speed) every ``HOVER_WINDOW_S`` of its time, outside the timed
+    bursts, so both are timed hovering. ``duration_s``: CPU time spent measuring, both together."""
     twins = []
     for on in (True, False):
         twin = build_twin(TwinConfig(robot=robot, p_IB0_m=(0.0, 0.0, 50.0), aerodynamics=on))
-        twin.set_command(rotor_speed_cmd_rad_s=twin.omega.copy())
-        twin.step(0.1)
-        twins.append(twin)
+        twins.append((twin, twin.omega.copy()))
     best = [math.inf, math.inf]
     spent, n = 0.0, int(round(0.05 / TICK_S))
     while spent < duration_s:
-        for i, twin in enumerate(twins):
+        for i, (twin, omega) in enumerate(twins):
+            if twin.time_s == 0.0 or twin.time_s + n * TICK_S > HOVER_WINDOW_S + 1e-9:
+                twin.reset(0, rotor_speed_rad_s=omega)
+                twin.set_command(rotor_speed_cmd_rad_s=omega)
             t0 = time.process_time()
             for _ in range(n):
                 twin.step(TICK_S, observe=False)
