@@ -96,7 +96,7 @@ class AeroArrays(NamedTuple):
 
 
 # AeroBlocks.rot6 rows, one (6,) per rotor quantity; rot63 slabs (6, 3); vec3 first rows of each (k, 3)
-# part; flat: the coefficients, prm, then wrench_I
+# part; flat: the coefficients, prm, then wrench_I and wrench_air_I
 (R6_SPIN, R6_NOISE, R6_PHI, R6_D_BELOW, R6_D_ABOVE, R6_OMEGA, R6_OMEGA_EFF, R6_THRUST_FACTOR, R6_INDUCED,
  R6_THRUST_FACTOR_AIR, R6_OMEGA_AIR, R6_SIZE) = range(12)
 (R63_P_BR, R63_Z_BR, R63_WAKE_AXIS, R63_P_IR, R63_Z_IR, R63_WIND_ROTOR, R63_DISC_X_B, R63_DISC_Y_B,
