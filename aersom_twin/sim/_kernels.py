@@ -371,17 +371,19 @@ class TwinArrays(NamedTuple):
 
 @njit(nogil=True, **_JIT)  # no Python objects inside: other threads (the dashboard's server) run meanwhile
 def twin_steps(n, t, skip_pneumatics_first, t_next_flight, t_next_arm, p_cmd, jam, layer_mode, kf, qc, eta_target,
-               dist_table, arrays, aero_on, aero):
+               dist_table, arrays, aero):
     """Up to ``n`` physics steps (plant, external forces, ``mj_step``, motion-capture samples)
     from time ``t`` on the twin's ``arrays`` (the fields of a ``TwinArrays``); stops early before a step at which a
     controller is due, when the mocap ring or a sensor's noise rows need Python, or (code
     JAM_SWITCH) when the layer pressure crosses a jam threshold, after that step's pneumatics
-    (Python switches the layer, then calls again with ``skip_pneumatics_first``). ``aero_on``: the
-    rotors' thrust and the aerodynamic forces from ``_aero_kernel.aero_step_plant`` on ``aero`` (an
-    ``AeroBlocks``), else c_F omega^2 in vacuum. Returns (steps completed, time, code)."""
+    (Python switches the layer, then calls again with ``skip_pneumatics_first``). ``aero``: an
+    ``AeroBlocks`` tuple, the rotors' thrust and the aerodynamic forces from
+    ``_aero_kernel.aero_step_plant`` on it; None in vacuum, c_F omega^2 (numba compiles the loop once for
+    each, the vacuum one without the air: its 21 arrays cost ~0.13 us each to pass). Returns (steps
+    completed, time, code)."""
     a = TwinArrays(*arrays)
-    ae = aero_views(AeroBlocks(*aero))
-    if aero_on:
+    if aero is not None:
+        ae = aero_views(AeroBlocks(*aero))
         rays_if_due(t, ae, a.m_ptr, a.d_ptr, a.site_xpos)
     dt, pst, pr_f, pr_noise, mc_f = a.dt, a.pn_st, a.pr_f, a.pr_noise, a.mc_f
     omega, w_cmd, qpos, qvel, ctrl = a.omega, a.w_cmd, a.qpos, a.qvel, a.ctrl
@@ -413,7 +415,7 @@ def twin_steps(n, t, skip_pneumatics_first, t_next_flight, t_next_arm, p_cmd, ja
         qd = qvel[a.d_rot]
         ctrl[a.act_servo] = servo_torque(a.sv, a.sp, eta_target, qpos[a.q_rot], qd, dt)
         ctrl[a.act_friction] = gear_friction(qd, a.friction_Nm, a.friction_reg)
-        if aero_on:
+        if aero is not None:
             a.dist_state[0] = 1.0  # xfrc_applied cleared: the aerodynamic forces are renewed every step
         else:
             for j in range(omega.shape[0]):
@@ -421,7 +423,7 @@ def twin_steps(n, t, skip_pneumatics_first, t_next_flight, t_next_arm, p_cmd, ja
         if a.dist_state[0] != 0.0 or a.dist_state[1] != 0.0 or dist_table.shape[0] > 0:
             apply_disturbances(t, dist_table, a.dist_state, a.tip_F, a.tip_site, a.tip_body, a.vehicle, a.xfrc, a.xpos,
                                a.xmat, a.xipos, a.site_xpos, a.ext_wrench_B)
-        if aero_on:
+        if aero is not None:
             aero_step_plant(t, dt, ae, omega, a.ctrl_rotor, a.c_F, qpos, qvel, a.q_free, a.vehicle,
                             a.xfrc, a.xpos, a.xmat, a.xipos)
         _mj_step(a.m_ptr, a.d_ptr)

@@ -472,11 +472,13 @@ class Twin:
         lay, cmd = self.layer, self.command
         mode, kf, qc = (_k.LAYER_ABSENT, 0.0, math.inf) if lay is None else lay.kernel_state()
         t_flight, t_arm = self.loops.deadlines()
+        air = None  # vacuum: the loop compiled without the air
         if self.aero.enabled:  # the air prepared for the run (which it bounds)
             t_flight = min(t_flight, self.aero.before_run(t))
+            air = self.aero.arrays
         return _k.twin_steps(
             n, t, skip_pneu, t_flight, t_arm, c_float64(cmd.chamber_pressure_cmd_kpa), bool(cmd.jam), mode, kf, qc,
-            float(cmd.eta_target_rad), self.disturbances.table, self._arrays, self.aero.enabled, self.aero.arrays,
+            float(cmd.eta_target_rad), self.disturbances.table, self._arrays, air,
         )
 
     def _check(self) -> None:
