@@ -5,8 +5,8 @@ axes, the wrench that follows the airspeed; ``vibration_step`` every step: blade
 rotor thrust c_F omega_eff^2 thrust_factor on the rotor actuators, the wrench at the vehicle's centre of
 mass (``xfrc_applied``), cross-flow drag of the arm's segments and the tool in wind plus rotor wake,
 and the rotor angles. ``AeroArrays`` is the record it works on, every quantity by name; the call passes
-``AeroBlocks``, the same memory in 20 arrays and ``d_free`` (``aero_views`` names the parts again inside
-the compiled code): numba converts each array of an argument tuple on every call, ~0.1 us apiece, once
+``AeroBlocks``, the same memory in 12 arrays and ``d_free`` (``aero_views`` names the parts again inside
+the compiled code): numba converts each array of an argument tuple on every call, ~0.13 us apiece, once
 per 5 ms controller tick. ``sim/aero_plant.py`` owns both.
 """
 
@@ -95,68 +95,78 @@ class AeroArrays(NamedTuple):
     scratch: np.ndarray  # (8, 3) aero_step's
 
 
-# AeroBlocks.rot6 rows, one (6,) per rotor quantity; rot63 slabs (6, 3); vec3 first rows of each (k, 3)
-# part; flat: the coefficients, prm, then wrench_I and wrench_air_I
+# AeroBlocks.floats parts: flat (the coefficients, prm, then wrench_I and wrench_air_I), rot6 rows (one (6,)
+# per rotor quantity), rot63 slabs (6, 3), vec3 first rows of each (k, 3) part, then the drag elements'
+# vectors (3, n, 3) and sizes (2, n) and the noise draws (rows, 6)
 (R6_SPIN, R6_NOISE, R6_PHI, R6_D_BELOW, R6_D_ABOVE, R6_OMEGA, R6_OMEGA_EFF, R6_THRUST_FACTOR, R6_INDUCED,
  R6_THRUST_FACTOR_AIR, R6_OMEGA_AIR, R6_SIZE) = range(12)
 (R63_P_BR, R63_Z_BR, R63_WAKE_AXIS, R63_P_IR, R63_Z_IR, R63_WIND_ROTOR, R63_DISC_X_B, R63_DISC_Y_B,
  R63_SIZE) = range(9)
 V3_R_IB, V3_TMP, V3_SCRATCH, V3_ARM_F, V3_WIND_BODY, V3_AIRSPEED, V3_SIZE = 0, 3, 7, 15, 16, 17, 18
 FLAT_PRM, FLAT_WRENCH, FLAT_WRENCH_AIR, FLAT_SIZE = C_SIZE, C_SIZE + P_SIZE, C_SIZE + P_SIZE + 6, C_SIZE + P_SIZE + 12
+F_ROT6 = FLAT_SIZE
+F_ROT63 = F_ROT6 + 6 * R6_SIZE
+F_VEC3 = F_ROT63 + 18 * R63_SIZE
+F_ELEMENTS = F_VEC3 + 3 * V3_SIZE  # then 9 n element vectors, 2 n element sizes, 6 rows normals
+# AeroBlocks.ints: the element count n, the noise rows, the rows used (noise_i), the rotor sites (6), then
+# the elements' bodies and carriers (2, n)
+I_N, I_ROWS, I_NOISE, I_ROTOR_SITE, I_ELEMENTS = 0, 1, 2, 3, 9
 
 
 class AeroBlocks(NamedTuple):
-    """``AeroArrays``' memory as the kernel call takes it: quantities of one shape stacked (indices above)."""
+    """``AeroArrays``' memory as the kernel call takes it: the plant's own quantities in one float64 and one
+    int64 array (parts above), the rest as their owners hold them (``aero_arrays_of`` names the parts)."""
 
     d_free: int
-    flat: np.ndarray  # (FLAT_SIZE,) coef, prm, wrench_I, wrench_air_I
-    rot6: np.ndarray  # (R6_SIZE, 6)
-    rot63: np.ndarray  # (R63_SIZE, 6, 3)
-    vec3: np.ndarray  # (V3_SIZE, 3): R_IB, tmp, scratch, arm_F_I, wind_body_I, airspeed_B
-    wp: np.ndarray
+    floats: np.ndarray  # (F_ELEMENTS + 11 n + 6 rows,)
+    ints: np.ndarray  # (I_ELEMENTS + 2 n,) int64
+    surfaces: np.ndarray  # (k, 2) int32
+    wp: np.ndarray  # WindField.kernel_arrays()
     table: np.ndarray
     gusts: np.ndarray
-    normals: np.ndarray
-    noise_i: np.ndarray
-    rotor_site: np.ndarray
-    surfaces: np.ndarray
-    site_xmat: np.ndarray
+    site_xmat: np.ndarray  # MjData / MjModel views
     geom_xpos: np.ndarray
     geom_xmat: np.ndarray
     geom_size: np.ndarray
-    el_index: np.ndarray  # (2, n) int64: el_body, el_carrier
-    el_vec: np.ndarray  # (3, n, 3): el_p, el_axis, el_wake
-    el_size: np.ndarray  # (2, n): el_len, el_diam
     cvel: np.ndarray
     subtree_com: np.ndarray
 
 
-def aero_blocks(d_free: int, coef, prm, wp, table, gusts, normals, noise_i, rotor_site, surfaces, site_xmat, geom_xpos,
-                geom_xmat, geom_size, cvel, subtree_com, n_elements: int) -> tuple[AeroBlocks, AeroArrays]:
-    """Fresh stacked arrays (zeros; the caller fills them through the views) and the ``AeroArrays`` of views
-    into them, with the given arrays shared as they are."""
-    flat, rot6, rot63 = np.zeros(FLAT_SIZE), np.zeros((R6_SIZE, 6)), np.zeros((R63_SIZE, 6, 3))
-    vec3 = np.zeros((V3_SIZE, 3))
-    flat[:C_SIZE], flat[FLAT_PRM:FLAT_WRENCH] = coef, prm
+def aero_blocks(d_free: int, coef, prm, wp, table, gusts, normal_rows: int, rotor_site, surfaces, site_xmat,
+                geom_xpos, geom_xmat, geom_size, cvel, subtree_com, n_elements: int) -> tuple[AeroBlocks, AeroArrays]:
+    """Fresh blocks (zeros but the coefficients, prm, the rotor sites and the sizes; the caller fills the
+    rest through the views) and the ``AeroArrays`` of views into them, with the given arrays shared."""
     n = n_elements
-    el_index, el_vec, el_size = np.zeros((2, n), np.int64), np.zeros((3, n, 3)), np.zeros((2, n))
-    blocks = AeroBlocks(d_free, flat, rot6, rot63, vec3, wp, table, gusts, normals, noise_i, rotor_site, surfaces,
-                        site_xmat, geom_xpos, geom_xmat, geom_size, el_index, el_vec, el_size, cvel, subtree_com)
+    floats = np.zeros(F_ELEMENTS + 11 * n + 6 * normal_rows)
+    ints = np.zeros(I_ELEMENTS + 2 * n, np.int64)
+    floats[:C_SIZE], floats[FLAT_PRM:FLAT_WRENCH] = coef, prm
+    ints[I_N], ints[I_ROWS], ints[I_ROTOR_SITE:I_ELEMENTS] = n, normal_rows, rotor_site
+    blocks = AeroBlocks(d_free, floats, ints, surfaces, wp, table, gusts, site_xmat, geom_xpos, geom_xmat, geom_size,
+                        cvel, subtree_com)
     return blocks, aero_arrays_of(blocks)
 
 
 def aero_arrays_of(b: AeroBlocks) -> AeroArrays:
-    """The ``AeroArrays`` of views into ``b``: every quantity by name, no copies."""
+    """The ``AeroArrays`` of views into ``b``: every quantity by name, no copies (numpy or numba alike)."""
+    f, i = b.floats, b.ints
+    n, rows = i[I_N], i[I_ROWS]
+    rot6 = f[F_ROT6:F_ROT63].reshape((R6_SIZE, 6))
+    rot63 = f[F_ROT63:F_VEC3].reshape((R63_SIZE, 6, 3))
+    vec3 = f[F_VEC3:F_ELEMENTS].reshape((V3_SIZE, 3))
+    el_vec = f[F_ELEMENTS:F_ELEMENTS + 9 * n].reshape((3, n, 3))
+    el_size = f[F_ELEMENTS + 9 * n:F_ELEMENTS + 11 * n].reshape((2, n))
+    normals = f[F_ELEMENTS + 11 * n:F_ELEMENTS + 11 * n + 6 * rows].reshape((rows, 6))
+    el_index = i[I_ELEMENTS:I_ELEMENTS + 2 * n].reshape((2, n))
     return AeroArrays(
-        b.d_free, b.flat[:C_SIZE], b.flat[FLAT_PRM:FLAT_WRENCH], b.rot63[R63_P_BR], b.rot63[R63_Z_BR], b.rot6[R6_SPIN],
-        b.rot63[R63_DISC_X_B:R63_DISC_Y_B + 1], b.wp, b.table, b.gusts, b.rot6[R6_NOISE], b.normals, b.noise_i,
-        b.rot6[R6_PHI], b.rot6[R6_D_BELOW], b.rot6[R6_D_ABOVE], b.rotor_site, b.surfaces, b.site_xmat, b.geom_xpos,
-        b.geom_xmat, b.geom_size, b.el_index[0], b.el_index[1], b.el_vec[0], b.el_vec[1], b.el_vec[2], b.el_size[0],
-        b.el_size[1], b.cvel, b.subtree_com, b.rot6[R6_OMEGA], b.rot6[R6_OMEGA_EFF], b.rot6[R6_THRUST_FACTOR],
-        b.rot6[R6_THRUST_FACTOR_AIR], b.rot6[R6_OMEGA_AIR], b.rot6[R6_INDUCED], b.rot63[R63_WAKE_AXIS],
-        b.flat[FLAT_WRENCH:FLAT_WRENCH_AIR], b.flat[FLAT_WRENCH_AIR:], b.vec3[V3_ARM_F], b.vec3[V3_WIND_BODY],
-        b.vec3[V3_AIRSPEED], b.rot63[R63_P_IR], b.rot63[R63_Z_IR], b.rot63[R63_WIND_ROTOR], b.vec3[V3_R_IB:V3_TMP],
-        b.vec3[V3_TMP:V3_SCRATCH], b.vec3[V3_SCRATCH:V3_ARM_F],
+        b.d_free, f[:C_SIZE], f[FLAT_PRM:FLAT_WRENCH], rot63[R63_P_BR], rot63[R63_Z_BR], rot6[R6_SPIN],
+        rot63[R63_DISC_X_B:R63_DISC_Y_B + 1], b.wp, b.table, b.gusts, rot6[R6_NOISE], normals,
+        i[I_NOISE:I_NOISE + 1], rot6[R6_PHI], rot6[R6_D_BELOW], rot6[R6_D_ABOVE], i[I_ROTOR_SITE:I_ELEMENTS],
+        b.surfaces, b.site_xmat, b.geom_xpos, b.geom_xmat, b.geom_size, el_index[0], el_index[1], el_vec[0],
+        el_vec[1], el_vec[2], el_size[0], el_size[1], b.cvel, b.subtree_com, rot6[R6_OMEGA], rot6[R6_OMEGA_EFF],
+        rot6[R6_THRUST_FACTOR], rot6[R6_THRUST_FACTOR_AIR], rot6[R6_OMEGA_AIR], rot6[R6_INDUCED],
+        rot63[R63_WAKE_AXIS], f[FLAT_WRENCH:FLAT_WRENCH_AIR], f[FLAT_WRENCH_AIR:FLAT_SIZE], vec3[V3_ARM_F],
+        vec3[V3_WIND_BODY], vec3[V3_AIRSPEED], rot63[R63_P_IR], rot63[R63_Z_IR], rot63[R63_WIND_ROTOR],
+        vec3[V3_R_IB:V3_TMP], vec3[V3_TMP:V3_SCRATCH], vec3[V3_SCRATCH:V3_ARM_F],
     )
 
 

@@ -178,16 +178,17 @@ class AeroPlant:
         prm[P_T_AIR], prm[P_AIR_PERIOD] = -math.inf, AIR_PERIOD_S  # the first step computes the air
         phi = initial_rotor_phases(rng)
         noise = initial_motor_noise(rng, self.robot)
-        self._normals = rng.standard_normal((self._rows, 6))
-        self._noise_i = np.zeros(1, np.int64)
+        normals = rng.standard_normal((self._rows, 6))
         m, d = self.model, self.data
         body, carrier, centre, axis, length, diam = self._elements
         p_BR, z_BR, spin = self._geom
         self._ramping = True
         wp, table, gusts = self.wind.kernel_arrays()
-        blocks, tel = aero_blocks(self.addr.d_free, self._coef, prm, wp, table, gusts, self._normals, self._noise_i,
-                                  self._rotor_site, self._surfaces, d.site_xmat, d.geom_xpos, d.geom_xmat, m.geom_size,
-                                  d.cvel, d.subtree_com, len(body))
+        blocks, tel = aero_blocks(self.addr.d_free, self._coef, prm, wp, table, gusts, self._rows, self._rotor_site,
+                                  self._surfaces, d.site_xmat, d.geom_xpos, d.geom_xmat, m.geom_size, d.cvel,
+                                  d.subtree_com, len(body))
+        self._normals, self._noise_i = tel.normals, tel.noise_i  # views: before_run refills them in place
+        self._normals[:] = normals
         tel.p_BR[:], tel.z_BR[:], tel.spin[:], tel.phi[:], tel.noise_state[:] = p_BR, z_BR, spin, phi, noise
         tel.disc_axes_B[:] = self._disc_axes_B
         tel.d_below[:], tel.d_above[:], tel.thrust_factor[:], tel.thrust_factor_air[:] = math.inf, math.inf, 1.0, 1.0
