@@ -1,4 +1,4 @@
-"""The one compiled call per physics step: rotor thrust factors and the aerodynamic wrench on the body.
+"""The aerodynamics of a physics step: rotor thrust factors and the aerodynamic wrench on the body.
 
 ``aero_step`` combines the laws of rotor.py, proximity.py, body.py and vibration.py. The rotor thrust
 itself stays the plant's (c_F omega^2 on the rotor actuators); the caller multiplies it by the returned
