@@ -160,9 +160,10 @@ def vibration_step(coef, p_IR, z_IR, omega_rad_s, phi_rad, p_IB, R_IB, thrust_fa
     the inputs). Other arguments as in ``aero_step``; ``scratch`` (8, 3) required."""
     unb = coef[C_UNBALANCE]
     x_B, y_B, F, yr = scratch[0], scratch[1], scratch[5], scratch[6]
-    for i in range(3):
-        x_B[i] = R_IB[i, 0]
-        y_B[i] = R_IB[i, 1]
+    if disc_axes_B is None:  # B's axes in I, projected on each disc below
+        for i in range(3):
+            x_B[i] = R_IB[i, 0]
+            y_B[i] = R_IB[i, 1]
     for i in range(6):
         wrench_I[i] = wrench_air_I[i]
     for j in range(p_IR.shape[0]):

@@ -68,9 +68,9 @@ def blade_pass_factor_cos(ripple, blades, cos_phi):
     """``blade_pass_factor`` given cos(phi): cos(N phi) is the Chebyshev polynomial T_N(cos phi), by its
     recurrence T_(k+1) = 2 c T_k - T_(k-1) (exact in real arithmetic; ~1e-16 apart in floats)."""
     n = int(blades)
-    t_prev, t_k = 1.0, cos_phi
     if n == 0:
-        t_k = 1.0
+        return 1.0 + ripple
+    t_prev, t_k = 1.0, cos_phi
     for _ in range(n - 1):
         t_prev, t_k = t_k, 2.0 * cos_phi * t_k - t_prev
     return 1.0 + ripple * t_k

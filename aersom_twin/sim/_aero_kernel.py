@@ -133,17 +133,16 @@ class AeroBlocks(NamedTuple):
 
 
 def aero_blocks(d_free: int, coef, prm, wp, table, gusts, normal_rows: int, rotor_site, surfaces, site_xmat,
-                geom_xpos, geom_xmat, geom_size, cvel, subtree_com, n_elements: int) -> tuple[AeroBlocks, AeroArrays]:
+                geom_xpos, geom_xmat, geom_size, cvel, subtree_com, n_elements: int) -> AeroBlocks:
     """Fresh blocks (zeros but the coefficients, prm, the rotor sites and the sizes; the caller fills the
-    rest through the views) and the ``AeroArrays`` of views into them, with the given arrays shared."""
+    rest through ``aero_arrays_of``'s views), with the given arrays shared."""
     n = n_elements
     floats = np.zeros(F_ELEMENTS + 11 * n + 6 * normal_rows)
     ints = np.zeros(I_ELEMENTS + 2 * n, np.int64)
     floats[:C_SIZE], floats[FLAT_PRM:FLAT_WRENCH] = coef, prm
     ints[I_N], ints[I_ROWS], ints[I_ROTOR_SITE:I_ELEMENTS] = n, normal_rows, rotor_site
-    blocks = AeroBlocks(d_free, floats, ints, surfaces, wp, table, gusts, site_xmat, geom_xpos, geom_xmat, geom_size,
-                        cvel, subtree_com)
-    return blocks, aero_arrays_of(blocks)
+    return AeroBlocks(d_free, floats, ints, surfaces, wp, table, gusts, site_xmat, geom_xpos, geom_xmat, geom_size,
+                      cvel, subtree_com)
 
 
 def aero_arrays_of(b: AeroBlocks) -> AeroArrays:

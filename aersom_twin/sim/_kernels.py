@@ -379,7 +379,7 @@ def twin_steps(n, t, skip_pneumatics_first, t_next_flight, t_next_arm, p_cmd, ja
     (Python switches the layer, then calls again with ``skip_pneumatics_first``). ``aero``: an
     ``AeroBlocks`` tuple, the rotors' thrust and the aerodynamic forces from
     ``_aero_kernel.aero_step_plant`` on it; None in vacuum, c_F omega^2 (numba compiles the loop once for
-    each, the vacuum one without the air: its 21 arrays cost ~0.13 us each to pass). Returns (steps
+    each, the vacuum one without the air: its 12 arrays cost ~0.13 us each to pass). Returns (steps
     completed, time, code)."""
     a = TwinArrays(*arrays)
     if aero is not None:

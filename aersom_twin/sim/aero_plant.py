@@ -184,17 +184,17 @@ class AeroPlant:
         p_BR, z_BR, spin = self._geom
         self._ramping = True
         wp, table, gusts = self.wind.kernel_arrays()
-        blocks, tel = aero_blocks(self.addr.d_free, self._coef, prm, wp, table, gusts, self._rows, self._rotor_site,
-                                  self._surfaces, d.site_xmat, d.geom_xpos, d.geom_xmat, m.geom_size, d.cvel,
-                                  d.subtree_com, len(body))
-        self._normals, self._noise_i = tel.normals, tel.noise_i  # views: before_run refills them in place
+        self._use(aero_blocks(self.addr.d_free, self._coef, prm, wp, table, gusts, self._rows, self._rotor_site,
+                              self._surfaces, d.site_xmat, d.geom_xpos, d.geom_xmat, m.geom_size, d.cvel,
+                              d.subtree_com, len(body)))
+        tel = self._tel  # views into the blocks: filled in place
+        self._normals, self._noise_i = tel.normals, tel.noise_i  # before_run refills them in place
         self._normals[:] = normals
         tel.p_BR[:], tel.z_BR[:], tel.spin[:], tel.phi[:], tel.noise_state[:] = p_BR, z_BR, spin, phi, noise
         tel.disc_axes_B[:] = self._disc_axes_B
         tel.d_below[:], tel.d_above[:], tel.thrust_factor[:], tel.thrust_factor_air[:] = math.inf, math.inf, 1.0, 1.0
         tel.el_body[:], tel.el_carrier[:], tel.el_p[:], tel.el_axis[:] = body, carrier, centre, axis
         tel.el_len[:], tel.el_diam[:] = length, diam
-        self._use(blocks)
 
     def set_wind(self, config: WindConfig, t_s: float) -> None:
         """Replace the wind from ``t_s`` (the twin's time) on: a new field of ``config`` (its gusts' ``at_s``
