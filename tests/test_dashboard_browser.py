@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from aersom_twin.dashboard.browser import CHROMIUM, ServeProcess, chromium_page
+from aersom_twin.dashboard.browser import CHROMIUM, CHROMIUM_ARGS, ServeProcess, chromium_page
 from aersom_twin.dashboard.twin_setup import LiveSetup
 from aersom_twin.params import PAPER_ROBOT
 
@@ -48,6 +48,10 @@ phases:
   - {type: rotate, eta_deg: 10, timeout_s: 5}
 """
 
+# Software WebGL on a loaded 2-core machine draws a frame in 0.2-0.8 s and stalls up to 9 s while
+# the scene loads; a click waits for the page, so Playwright's 30 s default is too tight.
+SLOW_BROWSER_TIMEOUT_MS = 90_000
+
 # The default camera looks at this point: a patch through it lies under the canvas centre.
 CAMERA_LOOK_AT = LiveSetup(PAPER_ROBOT, default_scene=False).camera_look_at
 
@@ -79,6 +83,7 @@ def served(tmp_path_factory):
 @pytest.fixture(scope="module")
 def page(served):
     with chromium_page(served.url, width=820, height=560) as pg:
+        pg.set_default_timeout(SLOW_BROWSER_TIMEOUT_MS)
         pg.get_by_text("Sim time").first.wait_for(timeout=60_000)
         yield pg
 
@@ -139,6 +144,7 @@ def test_a_second_tab_sees_the_same_twin_and_closing_it_stops_nothing(page, serv
         time.sleep(0.25)
     assert t2 - 0.6 <= t1b <= t2 + 20.0
     second.close()
+    page.bring_to_front()  # the tests after this one click on it
     time.sleep(1.0)
     assert sim_time(page) > t1b
 
@@ -155,9 +161,15 @@ def test_mission_launched_from_the_gui_completes_and_is_recorded(page, served):
 
 
 def test_a_viewer_token_watches_but_cannot_launch(page, served):
-    context = page.context.browser.new_context(viewport={"width": 820, "height": 560})  # its own cookies
+    # a browser of its own (from the same Playwright): its own cookies, and its page stays the
+    # foreground page (a background page runs no animation frames, and a click waits for them)
+    browser = page.context.browser.browser_type.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
+    # a blank page in front of the operator's: one page draws at a time (software WebGL on a few cores)
+    blank = page.context.new_page()
+    blank.bring_to_front()
     try:
-        viewer = context.new_page()
+        viewer = browser.new_page(viewport={"width": 820, "height": 560})
+        viewer.set_default_timeout(SLOW_BROWSER_TIMEOUT_MS)
         viewer.goto(served.viewer_url)
         viewer.get_by_text("Sim time").first.wait_for(timeout=60_000)  # the viewer sees the live twin
         before = sorted(served.recordings.glob("*.mcap"))
@@ -168,7 +180,9 @@ def test_a_viewer_token_watches_but_cannot_launch(page, served):
         assert sorted(served.recordings.glob("*.mcap")) == before  # nothing was launched
         assert "refused" in served.log()
     finally:
-        context.close()
+        browser.close()
+        blank.close()
+        page.bring_to_front()
     with pytest.raises(urllib.error.HTTPError) as err:  # and without any token the page is refused
         urllib.request.urlopen(served.base_url, timeout=10)
     assert err.value.code == 401
