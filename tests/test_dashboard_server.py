@@ -89,11 +89,10 @@ def test_bad_inputs_are_refused_and_the_twin_keeps_running(dash, tmp_path):
     assert not dash.scene.paused
     fake.unlink()
 
-    time.sleep(0.5)
-    snap = dash.live.snapshot
+    # still the same twin, advancing (how fast a loaded machine runs it is bench_dashboard.py's figure)
+    snap = wait_until(lambda: dash.live.snapshot.t_s > t0 + 0.3 and dash.live.snapshot, 30.0, "the twin to advance")
     assert dash.live.twin is twin_before and dash.live.running
     assert snap.driver == "manual" and snap.diverged is None
-    assert snap.t_s > t0 + 0.3
 
 
 def test_the_sweeps_tab_is_built_on_the_recordings_folder(dash):
