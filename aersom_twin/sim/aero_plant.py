@@ -178,7 +178,6 @@ class AeroPlant:
         prm[P_T_AIR], prm[P_AIR_PERIOD] = -math.inf, AIR_PERIOD_S  # the first step computes the air
         phi = initial_rotor_phases(rng)
         noise = initial_motor_noise(rng, self.robot)
-        normals = rng.standard_normal((self._rows, 6))
         m, d = self.model, self.data
         body, carrier, centre, axis, length, diam = self._elements
         p_BR, z_BR, spin = self._geom
@@ -188,8 +187,7 @@ class AeroPlant:
                               self._surfaces, d.site_xmat, d.geom_xpos, d.geom_xmat, m.geom_size, d.cvel,
                               d.subtree_com, len(body)))
         tel = self._tel  # views into the blocks: filled in place
-        self._normals, self._noise_i = tel.normals, tel.noise_i  # before_run refills them in place
-        self._normals[:] = normals
+        rng.standard_normal(out=tel.normals)  # the speed-noise draws ahead (before_run refills them)
         tel.p_BR[:], tel.z_BR[:], tel.spin[:], tel.phi[:], tel.noise_state[:] = p_BR, z_BR, spin, phi, noise
         tel.disc_axes_B[:] = self._disc_axes_B
         tel.d_below[:], tel.d_above[:], tel.thrust_factor[:], tel.thrust_factor_air[:] = math.inf, math.inf, 1.0, 1.0
@@ -231,12 +229,13 @@ class AeroPlant:
             f = min(t_s / self.wind_ramp_s, 1.0)
             self._tel.wp[WP_MX:WP_MZ + 1] = [f * x for x in self.wind_config.mean_m_s]
             self._ramping = f < 1.0
-        used = int(self._noise_i[0])
+        normals, noise_i = self._tel.normals, self._tel.noise_i
+        used = int(noise_i[0])
         if used > self._rows - self._need:  # keep the draws in the stream's order
             left = self._rows - used
-            self._normals[:left] = self._normals[used:]
-            self._normals[left:] = self._rng.standard_normal((used, 6))
-            self._noise_i[0] = 0
+            normals[:left] = normals[used:]
+            self._rng.standard_normal(out=normals[left:])
+            noise_i[0] = 0
         return t_s + RUN_HORIZON_S
 
     def telemetry(self) -> AeroTelemetry:
