@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from aersom_twin.dashboard.browser import CHROMIUM, CHROMIUM_ARGS, ServeProcess, chromium_page
+from aersom_twin.dashboard.browser import CHROMIUM, ServeProcess, chromium_page, chromium_page_beside
 from aersom_twin.dashboard.twin_setup import LiveSetup
 from aersom_twin.params import PAPER_ROBOT
 
@@ -49,7 +49,8 @@ phases:
 """
 
 # Software WebGL on a loaded 2-core machine draws a frame in 0.2-0.8 s and stalls up to 9 s while
-# the scene loads; a click waits for the page, so Playwright's 30 s default is too tight.
+# the scene loads, and slower still beside other work; a click waits for the page: every action and
+# every wait for text gets 90 s (Playwright's default is 30 s).
 SLOW_BROWSER_TIMEOUT_MS = 90_000
 
 # The default camera looks at this point: a patch through it lies under the canvas centre.
@@ -84,13 +85,13 @@ def served(tmp_path_factory):
 def page(served):
     with chromium_page(served.url, width=820, height=560) as pg:
         pg.set_default_timeout(SLOW_BROWSER_TIMEOUT_MS)
-        pg.get_by_text("Sim time").first.wait_for(timeout=60_000)
+        pg.get_by_text("Sim time").first.wait_for(timeout=SLOW_BROWSER_TIMEOUT_MS)
         yield pg
 
 
-def wait_text(page, text: str, timeout_s: float = 30.0):
+def wait_text(page, text: str):
     """Wait until a visible element shows ``text`` (hidden tabs keep theirs in the DOM)."""
-    page.get_by_text(text).filter(visible=True).first.wait_for(timeout=timeout_s * 1000)
+    page.get_by_text(text).filter(visible=True).first.wait_for(timeout=SLOW_BROWSER_TIMEOUT_MS)
 
 
 def sim_time(page) -> float:
@@ -125,13 +126,13 @@ def test_scene_shows_the_robot(page):
     assert len(np.unique(img.reshape(-1, 3) // 16, axis=0)) > 20
     # the default scene has the sample cloud loaded
     page.get_by_role("tab", name="Perception").click()
-    wait_text(page, "blade_d435i.ply", 20)
+    wait_text(page, "blade_d435i.ply")
 
 
 def test_a_second_tab_sees_the_same_twin_and_closing_it_stops_nothing(page, served):
     second = page.context.new_page()
     second.goto(served.url)
-    second.get_by_text("Sim time").first.wait_for(timeout=60_000)
+    second.get_by_text("Sim time").first.wait_for(timeout=SLOW_BROWSER_TIMEOUT_MS)
     time.sleep(1.0)
     # one shared twin: the second tab is not behind the first (a twin of its own would have
     # started at 0 when the tab opened), and the first tab's display then reaches the second's
@@ -153,36 +154,25 @@ def test_mission_launched_from_the_gui_completes_and_is_recorded(page, served):
     page.get_by_role("tab", name="Mission").click()
     wait_text(page, "valid")
     page.get_by_role("button", name="Launch").click()
-    wait_text(page, "Mission completed", 60)
+    wait_text(page, "Mission completed")
     assert list(served.recordings.glob("*_short_hover.mcap"))
     page.get_by_role("tab", name="Recordings").click()
-    wait_text(page, "short_hover", 20)
+    wait_text(page, "short_hover")
     assert "completed" in page.inner_text("body")
 
 
 def test_a_viewer_token_watches_but_cannot_launch(page, served):
-    # a browser of its own (from the same Playwright): its own cookies, and its page stays the
-    # foreground page (a background page runs no animation frames, and a click waits for them)
-    browser = page.context.browser.browser_type.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
-    # a blank page in front of the operator's: one page draws at a time (software WebGL on a few cores)
-    blank = page.context.new_page()
-    blank.bring_to_front()
-    try:
-        viewer = browser.new_page(viewport={"width": 820, "height": 560})
-        viewer.set_default_timeout(SLOW_BROWSER_TIMEOUT_MS)
-        viewer.goto(served.viewer_url)
-        viewer.get_by_text("Sim time").first.wait_for(timeout=60_000)  # the viewer sees the live twin
+    # a browser of its own: its own cookies, and one page drawing at a time
+    with chromium_page_beside(page, served.viewer_url, width=820, height=560,
+                              timeout_ms=SLOW_BROWSER_TIMEOUT_MS) as viewer:
+        viewer.get_by_text("Sim time").first.wait_for(timeout=SLOW_BROWSER_TIMEOUT_MS)  # the viewer sees the live twin
         before = sorted(served.recordings.glob("*.mcap"))
         viewer.get_by_role("tab", name="Mission").click()
         viewer.get_by_role("button", name="Launch").click()
-        wait_text(viewer, "a viewer cannot act", 20)
+        wait_text(viewer, "a viewer cannot act")
         time.sleep(1.5)
         assert sorted(served.recordings.glob("*.mcap")) == before  # nothing was launched
         assert "refused" in served.log()
-    finally:
-        browser.close()
-        blank.close()
-        page.bring_to_front()
     with pytest.raises(urllib.error.HTTPError) as err:  # and without any token the page is refused
         urllib.request.urlopen(served.base_url, timeout=10)
     assert err.value.code == 401
@@ -194,11 +184,11 @@ def test_bad_uploads_notify_and_the_twin_keeps_running(page, served):
     bad = served.root / "bad.ply"
     bad.write_bytes(b"ply\nformat ascii 1.0\nelement vertex 3\nend_header\nthis is not a number\n")
     upload(page, bad)
-    wait_text(page, "bad.ply:", 20)
+    wait_text(page, "bad.ply:")
     big = served.root / "big.xyz"
     big.write_text("0.1 0.2 0.3\n" * 50_000)  # 0.6 MB > the 0.5 MB limit of this server
     upload(page, big)
-    wait_text(page, "upload limit", 30)
+    wait_text(page, "upload limit")
     time.sleep(0.5)
     assert sim_time(page) > t0
 
@@ -209,15 +199,15 @@ def test_upload_fit_and_click_the_surface(page, served):
     page.get_by_role("tab", name="Perception").click()
     t0 = time.perf_counter()
     upload(page, cloud)
-    wait_text(page, "upload patch.xyz", 30)
+    wait_text(page, "upload patch.xyz")
     t1 = time.perf_counter()
     page.get_by_role("button", name="Fit NURBS").click()
-    wait_text(page, "Fitted", 60)
+    wait_text(page, "Fitted")
     t2 = time.perf_counter()
     page.get_by_role("tab", name="Contacts").click()
     time.sleep(1.0)
     vp = page.viewport_size
     page.mouse.click(vp["width"] / 2, vp["height"] / 2)
-    wait_text(page, "Added point 1", 20)
+    wait_text(page, "Added point 1")
     print(f"upload {t1 - t0:.1f} s, fit {t2 - t1:.1f} s, click {time.perf_counter() - t2:.1f} s")
     assert "(none)" not in page.inner_text("body").split("Contact points")[1][:40]

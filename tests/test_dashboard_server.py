@@ -90,7 +90,7 @@ def test_bad_inputs_are_refused_and_the_twin_keeps_running(dash, tmp_path):
     fake.unlink()
 
     # still the same twin, advancing (how fast a loaded machine runs it is bench_dashboard.py's figure)
-    snap = wait_until(lambda: dash.live.snapshot.t_s > t0 + 0.3 and dash.live.snapshot, 30.0, "the twin to advance")
+    snap = wait_until(lambda: (s := dash.live.snapshot).t_s > t0 + 0.3 and s, 30.0, "the twin to advance")
     assert dash.live.twin is twin_before and dash.live.running
     assert snap.driver == "manual" and snap.diverged is None
 

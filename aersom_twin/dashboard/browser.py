@@ -84,6 +84,23 @@ class ServeProcess:
             os.unlink(self._log.name)
 
 
+def _page_in_own_browser(browser_type, stack: contextlib.ExitStack, url: str, width: int, height: int,
+                         timeout_ms: float | None = None):
+    """A page on ``url`` in a new headless chromium of ``browser_type`` with a fresh, empty profile,
+    closed with ``stack``; ``timeout_ms``: the page's default timeout (Playwright's 30 s if None)."""
+    profile = stack.enter_context(tempfile.TemporaryDirectory(prefix="aersom-chromium-"))
+    ctx = browser_type.launch_persistent_context(
+        profile, executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True,
+        viewport={"width": width, "height": height},
+    )
+    stack.callback(ctx.close)
+    page = ctx.new_page()
+    if timeout_ms is not None:
+        page.set_default_timeout(timeout_ms)
+    page.goto(url)
+    return page
+
+
 @contextlib.contextmanager
 def chromium_pages(url: str, n: int, *, width: int = 1280, height: int = 800) -> Iterator[list]:
     """``n`` Playwright pages on ``url``, each in its own headless chromium with a fresh, empty
@@ -93,18 +110,7 @@ def chromium_pages(url: str, n: int, *, width: int = 1280, height: int = 800) ->
 
     with contextlib.ExitStack() as stack:
         p = stack.enter_context(sync_playwright())
-        pages = []
-        for _ in range(n):
-            profile = stack.enter_context(tempfile.TemporaryDirectory(prefix="aersom-chromium-"))
-            ctx = p.chromium.launch_persistent_context(
-                profile, executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True,
-                viewport={"width": width, "height": height},
-            )
-            stack.callback(ctx.close)
-            page = ctx.new_page()
-            page.goto(url)
-            pages.append(page)
-        yield pages
+        yield [_page_in_own_browser(p.chromium, stack, url, width, height) for _ in range(n)]
 
 
 @contextlib.contextmanager
@@ -112,3 +118,21 @@ def chromium_page(url: str, *, width: int = 1280, height: int = 800) -> Iterator
     """A Playwright page on ``url`` in headless chromium with a fresh, empty profile."""
     with chromium_pages(url, 1, width=width, height=height) as pages:
         yield pages[0]
+
+
+@contextlib.contextmanager
+def chromium_page_beside(page, url: str, *, width: int = 1280, height: int = 800,
+                         timeout_ms: float | None = None) -> Iterator[object]:
+    """A page on ``url`` in a chromium of its own (its own cookies: another user), from ``page``'s
+    Playwright, while ``page`` waits behind a blank page of its browser: one page draws at a time
+    (software WebGL on a few cores draws a dashboard frame in 0.2-0.8 s), and each browser's
+    foreground page stays live. ``page`` is in front again afterwards; ``timeout_ms`` the new page's
+    default timeout."""
+    blank = page.context.new_page()
+    blank.bring_to_front()
+    try:
+        with contextlib.ExitStack() as stack:
+            yield _page_in_own_browser(page.context.browser.browser_type, stack, url, width, height, timeout_ms)
+    finally:
+        blank.close()
+        page.bring_to_front()
