@@ -12,6 +12,7 @@ import json
 import math
 
 import jsonschema
+import mujoco
 import numpy as np
 import pytest
 
@@ -26,8 +27,8 @@ from aersom_twin.params import PAPER_ROBOT
 from aersom_twin.recording import Recording
 from aersom_twin.recording.replay import replay, run_mission
 from aersom_twin.sim import TwinConfig, build_twin
-from aersom_twin.sim._aero_kernel import P_T_AIR
-from aersom_twin.sim.aero_plant import AIR_PERIOD_S, drag_elements
+from aersom_twin.sim._aero_kernel import P_T_AIR, add_wrench_qfrc
+from aersom_twin.sim.aero_plant import AIR_PERIOD_S, drag_elements, last_dof
 from aersom_twin.vehicle import rotor_geometry
 
 from conftest import ROOT
@@ -272,10 +273,37 @@ def test_scene_wind_keys_are_strict():
 
 def test_arm_drag_elements_cover_the_arm_and_the_tool():
     twin = build_twin(TwinConfig(on_stand=True, aerodynamics=True), hover=False)
-    body, carrier, centre, axis, length, diam = drag_elements(twin.model, twin.robot, "gripper")
+    body, centre, axis, length, diam = drag_elements(twin.model, twin.robot, "gripper")
     assert math.isclose(float(np.sum(length[:-1])), PAPER_ROBOT.soft_arm.length_m)
-    assert twin.model.body(int(body[-1])).name == "ee_mount" and carrier[-1] == carrier[-2]
+    assert twin.model.body(int(body[-1])).name == "ee_mount"
     assert np.all(diam > 0.03) and np.allclose(np.linalg.norm(axis, axis=1), 1.0) and np.all(centre[:, 2] >= 0)
+
+
+def test_the_airs_generalized_forces_are_the_wrenches_mujoco_would_apply():
+    """The air's forces go into qfrc_applied as J_p^T F + J_r^T T (walking each body's chain of dofs): on
+    every body of the robot, in a bent pose, what mj_applyFT adds for the same force at the same point and
+    torque; a body with no dof of its own (the tool's mount on the last segment) takes its parent's chain."""
+    twin = build_twin(TwinConfig(aerodynamics=True, p_IB0_m=(0.3, -0.2, 1.5), yaw0_rad=0.7), hover=False)
+    m, d = twin.model, twin.data
+    rng = np.random.default_rng(4)
+    q = twin.addr.q_free
+    others = np.r_[0:q, q + 7:m.nq]
+    d.qpos[others] += rng.uniform(-0.2, 0.2, others.size)  # the rotary joint and the arm's bend off zero
+    d.qpos[q + 3:q + 7] = rng.normal(size=4) / 3 + [1, 0, 0, 0]
+    mujoco.mj_normalizeQuat(m, d.qpos)
+    mujoco.mj_forward(m, d)
+    parent, com = m.dof_parentid.astype(np.int64), d.subtree_com[twin.addr.vehicle]
+    bodies = [b for b in range(1, m.nbody) if m.body_rootid[b] == twin.addr.vehicle]
+    assert len(bodies) > 10 and any(m.body_dofnum[b] == 0 for b in bodies)
+    for b in bodies:
+        F, T = rng.normal(size=3) * 5, rng.normal(size=3)
+        p = d.xipos[b] + rng.normal(size=3) * 0.1
+        want = np.zeros(m.nv)
+        mujoco.mj_applyFT(m, d, F, T, p, b, want)
+        got = np.zeros(m.nv)
+        add_wrench_qfrc(last_dof(m, b), parent, d.cdof, com, p, *F, *T, got)
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12, err_msg=m.body(b).name)
+        assert np.count_nonzero(want) > 0
 
 
 def test_wind_experiment_ground_effect_follows_cheeseman_bennett():
@@ -316,5 +344,5 @@ def test_the_compiled_loop_recompiles_when_what_it_calls_changes():
     stamp = _kernels.twin_steps._cache._cache_file._source_stamp
     sim_dir = ROOT / "aersom_twin" / "sim"
     files = sorted((ROOT / "aersom_twin" / "aero").glob("*.py")) + [
-        sim_dir / f"{n}.py" for n in ("_aero_kernel", "_dist_kernel", "_mjlib")]
+        sim_dir / f"{n}.py" for n in ("_aero_kernel", "_dist_kernel", "_mjlib", "_views")]
     assert stamp[1] == hashlib.sha256(b"".join(f.read_bytes() for f in files)).hexdigest()

@@ -25,7 +25,7 @@ Integration into the plant (what a physics step needs; nothing here touches MuJo
    ``rotor_air_step`` (what follows the airspeed) then ``vibration_step`` (what follows the rotor angle:
    blade pass, unbalance; its ``disc_axes_B``: the discs' unbalance axes fixed in B, rotated rather than
    projected); rotor thrust = c_F omega_eff^2 thrust_factor; add ``wrench_I`` at the centre of mass
-   (xfrc_applied); for arm segments, air = wind + ``wake_velocity_I`` and ``cylinder_drag_I``;
+   (the twin writes it and the arm's drag as generalized forces, qfrc_applied); for arm segments, air = wind + ``wake_velocity_I`` and ``cylinder_drag_I``;
    ``rotor_phase_step``; after the steps the Python side calls ``wind.step`` for the elapsed time (or sets
    its clock by stepping). The twin's plant calls ``rotor_air_step``, the wind and the wake at 200 Hz and
    holds them, the rest every step (sim/aero_plant.py ``AIR_PERIOD_S`` says why).

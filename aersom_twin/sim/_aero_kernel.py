@@ -3,11 +3,11 @@ when the twin flies in air: motor-speed noise, the wind at the rotor hubs and th
 in its two parts (``rotor_air_step`` every ``P_AIR_PERIOD``: thrust factors, induced velocities, wake
 axes, the wrench that follows the airspeed; ``vibration_step`` every step: blade pass and unbalance), the
 rotor thrust c_F omega_eff^2 thrust_factor on the rotor actuators, the wrench at the vehicle's centre of
-mass (``xfrc_applied``), cross-flow drag of the arm's segments and the tool in wind plus rotor wake,
-and the rotor angles. ``AeroArrays`` is the record it works on, every quantity by name; the call passes
-``AeroBlocks``, the same memory in 12 arrays and ``d_free`` (``aero_views`` names the parts again inside
-the compiled code): numba converts each array of an argument tuple on every call, ~0.13 us apiece, once
-per 5 ms controller tick. ``sim/aero_plant.py`` owns both.
+mass and the cross-flow drag of the arm's segments and the tool in wind plus rotor wake (both as
+generalized forces in ``qfrc_applied``: ``add_wrench_qfrc``), and the rotor angles. ``AeroArrays`` is the
+record it works on, every quantity by name, over ``AeroBlocks``, the same memory in 14 arrays and
+``d_free``, which the call passes by address (``aero_tables``; ``aero_blocks_at`` and ``aero_views`` name
+the parts again inside the compiled code). ``sim/aero_plant.py`` owns both.
 """
 
 from __future__ import annotations
@@ -31,6 +31,7 @@ from aersom_twin.aero import (
 from aersom_twin.aero.coefficients import C_RADIUS, C_RHO, C_SIZE, C_WAKE_CORE, C_WAKE_GROWTH
 from aersom_twin.aero.wind import WP_SHEAR, WP_TURB, WP_V
 from aersom_twin.sim._mjlib import mj_rayMesh, mju_rayGeom
+from aersom_twin.sim._views import INT, f8c1_at, f8c2_at, i4c2_at, i8c1_at, int_at, pack
 
 _JIT = dict(cache=True, error_model="numpy")
 _MESH = 7  # mjtGeom.mjGEOM_MESH
@@ -66,7 +67,11 @@ class AeroArrays(NamedTuple):
     geom_xmat: np.ndarray
     geom_size: np.ndarray
     el_body: np.ndarray  # (n,) int64: body of each arm / tool drag element
-    el_carrier: np.ndarray  # (n,) int64: body its force is applied to
+    el_dof: np.ndarray  # (n,) int64: the last dof of its body's chain (add_wrench_qfrc)
+    dof_parent: np.ndarray  # (nv,) int64: MjModel.dof_parentid
+    vehicle_dof: int  # the last dof of the vehicle's chain
+    cdof: np.ndarray  # MjData.cdof (nv, 6), qfrc_applied (nv,) (views)
+    qfrc: np.ndarray
     el_p: np.ndarray  # (n, 3) element centre in its body's frame
     el_axis: np.ndarray  # (n, 3) unit element axis in its body's frame
     el_wake: np.ndarray  # (n, 3) the rotors' wake velocity at each element's centre (m/s, I), as last refreshed
@@ -108,9 +113,10 @@ F_ROT6 = FLAT_SIZE
 F_ROT63 = F_ROT6 + 6 * R6_SIZE
 F_VEC3 = F_ROT63 + 18 * R63_SIZE
 F_ELEMENTS = F_VEC3 + 3 * V3_SIZE  # then 9 n element vectors, 2 n element sizes, 6 rows normals
-# AeroBlocks.ints: the element count n, the noise rows, the rows used (noise_i), the rotor sites (6), then
-# the elements' bodies and carriers (2, n)
-I_N, I_ROWS, I_NOISE, I_ROTOR_SITE, I_ELEMENTS = 0, 1, 2, 3, 9
+# AeroBlocks.ints: the element count n, the noise rows, the rows used (noise_i), the rotor sites (6), the dof
+# count nv, the vehicle's last dof, then the elements' bodies and their last dofs (2, n), and the dofs'
+# parents (nv,)
+I_N, I_ROWS, I_NOISE, I_ROTOR_SITE, I_NV, I_VEHICLE_DOF, I_ELEMENTS = 0, 1, 2, 3, 9, 10, 11
 
 
 class AeroBlocks(NamedTuple):
@@ -130,25 +136,29 @@ class AeroBlocks(NamedTuple):
     geom_size: np.ndarray
     cvel: np.ndarray
     subtree_com: np.ndarray
+    cdof: np.ndarray
+    qfrc: np.ndarray  # MjData.qfrc_applied: the air's alone (nothing else in the twin writes it)
 
 
 def aero_blocks(d_free: int, coef, prm, wp, table, gusts, normal_rows: int, rotor_site, surfaces, site_xmat,
-                geom_xpos, geom_xmat, geom_size, cvel, subtree_com, n_elements: int) -> AeroBlocks:
-    """Fresh blocks (zeros but the coefficients, prm, the rotor sites and the sizes; the caller fills the
-    rest through ``aero_arrays_of``'s views), with the given arrays shared."""
-    n = n_elements
+                geom_xpos, geom_xmat, geom_size, cvel, subtree_com, cdof, qfrc, dof_parent, vehicle_dof: int,
+                n_elements: int) -> AeroBlocks:
+    """Fresh blocks (zeros but the coefficients, prm, the rotor sites, the dofs' chains and the sizes; the
+    caller fills the rest through ``aero_arrays_of``'s views), with the given arrays shared."""
+    n, nv = n_elements, len(dof_parent)
     floats = np.zeros(F_ELEMENTS + 11 * n + 6 * normal_rows)
-    ints = np.zeros(I_ELEMENTS + 2 * n, np.int64)
+    ints = np.zeros(I_ELEMENTS + 2 * n + nv, np.int64)
     floats[:C_SIZE], floats[FLAT_PRM:FLAT_WRENCH] = coef, prm
-    ints[I_N], ints[I_ROWS], ints[I_ROTOR_SITE:I_ELEMENTS] = n, normal_rows, rotor_site
+    ints[I_N], ints[I_ROWS], ints[I_ROTOR_SITE:I_NV] = n, normal_rows, rotor_site
+    ints[I_NV], ints[I_VEHICLE_DOF], ints[I_ELEMENTS + 2 * n:] = nv, vehicle_dof, dof_parent
     return AeroBlocks(d_free, floats, ints, surfaces, wp, table, gusts, site_xmat, geom_xpos, geom_xmat, geom_size,
-                      cvel, subtree_com)
+                      cvel, subtree_com, cdof, qfrc)
 
 
 def aero_arrays_of(b: AeroBlocks) -> AeroArrays:
     """The ``AeroArrays`` of views into ``b``: every quantity by name, no copies (numpy or numba alike)."""
     f, i = b.floats, b.ints
-    n, rows = i[I_N], i[I_ROWS]
+    n, rows, nv = i[I_N], i[I_ROWS], i[I_NV]
     rot6 = f[F_ROT6:F_ROT63].reshape((R6_SIZE, 6))
     rot63 = f[F_ROT63:F_VEC3].reshape((R63_SIZE, 6, 3))
     vec3 = f[F_VEC3:F_ELEMENTS].reshape((V3_SIZE, 3))
@@ -159,8 +169,9 @@ def aero_arrays_of(b: AeroBlocks) -> AeroArrays:
     return AeroArrays(
         b.d_free, f[:C_SIZE], f[FLAT_PRM:FLAT_WRENCH], rot63[R63_P_BR], rot63[R63_Z_BR], rot6[R6_SPIN],
         rot63[R63_DISC_X_B:R63_DISC_Y_B + 1], b.wp, b.table, b.gusts, rot6[R6_NOISE], normals,
-        i[I_NOISE:I_NOISE + 1], rot6[R6_PHI], rot6[R6_D_BELOW], rot6[R6_D_ABOVE], i[I_ROTOR_SITE:I_ELEMENTS],
-        b.surfaces, b.site_xmat, b.geom_xpos, b.geom_xmat, b.geom_size, el_index[0], el_index[1], el_vec[0],
+        i[I_NOISE:I_NOISE + 1], rot6[R6_PHI], rot6[R6_D_BELOW], rot6[R6_D_ABOVE], i[I_ROTOR_SITE:I_NV],
+        b.surfaces, b.site_xmat, b.geom_xpos, b.geom_xmat, b.geom_size, el_index[0], el_index[1],
+        i[I_ELEMENTS + 2 * n:I_ELEMENTS + 2 * n + nv], i[I_VEHICLE_DOF], b.cdof, b.qfrc, el_vec[0],
         el_vec[1], el_vec[2], el_size[0], el_size[1], b.cvel, b.subtree_com, rot6[R6_OMEGA], rot6[R6_OMEGA_EFF],
         rot6[R6_THRUST_FACTOR], rot6[R6_THRUST_FACTOR_AIR], rot6[R6_OMEGA_AIR], rot6[R6_INDUCED],
         rot63[R63_WAKE_AXIS], f[FLAT_WRENCH:FLAT_WRENCH_AIR], f[FLAT_WRENCH_AIR:FLAT_SIZE], vec3[V3_ARM_F],
@@ -170,6 +181,24 @@ def aero_arrays_of(b: AeroBlocks) -> AeroArrays:
 
 
 aero_views = njit(inline="always", **_JIT)(aero_arrays_of)  # the same, inside twin_steps
+
+# AeroBlocks' fields for _views.pack
+AERO_KINDS = (INT, "f8c1", "i8c1", "i4c2", "f8c1", "f8c2", "f8c2", "f8c2", "f8c2", "f8c2", "f8c2", "f8c2", "f8c2",
+              "f8c2", "f8c1")
+
+
+def aero_tables(b: AeroBlocks) -> tuple[np.ndarray, tuple]:
+    """(table, the arrays kept) of ``b`` for ``twin_steps`` (``_views.pack``: one array to pass, not 14)."""
+    table, _, kept = pack(tuple(b), AERO_KINDS)
+    return table, kept
+
+
+@njit(inline="always", **_JIT)
+def aero_blocks_at(t):
+    """The ``AeroBlocks`` of ``aero_tables``' table, views of the same memory."""
+    return AeroBlocks(int_at(t, 0), f8c1_at(t, 1), i8c1_at(t, 2), i4c2_at(t, 3), f8c1_at(t, 4), f8c2_at(t, 5),
+                      f8c2_at(t, 6), f8c2_at(t, 7), f8c2_at(t, 8), f8c2_at(t, 9), f8c2_at(t, 10), f8c2_at(t, 11),
+                      f8c2_at(t, 12), f8c2_at(t, 13), f8c1_at(t, 14))
 
 
 @njit(**_JIT)
@@ -182,14 +211,32 @@ def _quat_mat(qpos, q, out):
     out[2, 0], out[2, 1], out[2, 2] = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
 
 
+@njit(**_JIT)
+def add_wrench_qfrc(dof, dof_parent, cdof, c, p, F0, F1, F2, T0, T1, T2, qfrc):
+    """``qfrc`` (nv,) += the generalized force of a wrench on a body: force (F0, F1, F2) in I acting at ``p``
+    (3,) in I plus a torque (T0, T1, T2) in I, J_p^T F + J_r^T T, what MuJoCo's ``mj_applyFT`` adds, without its
+    dense Jacobians. ``dof``: the last dof of the body's chain (-1: none), ``dof_parent`` (nv,) MjModel.dof_parentid;
+    ``cdof`` (nv, 6) MjData.cdof, each dof's motion [angular; linear] at ``c`` (3,), the tree's
+    ``subtree_com`` of its root: a dof moves p at v + w x (p - c), so its force is v.F + w.(T + (p - c) x F)."""
+    r0, r1, r2 = p[0] - c[0], p[1] - c[1], p[2] - c[2]
+    M0 = T0 + r1 * F2 - r2 * F1
+    M1 = T1 + r2 * F0 - r0 * F2
+    M2 = T2 + r0 * F1 - r1 * F0
+    while dof >= 0:
+        cd = cdof[dof]
+        qfrc[dof] += cd[0] * M0 + cd[1] * M1 + cd[2] * M2 + cd[3] * F0 + cd[4] * F1 + cd[5] * F2
+        dof = dof_parent[dof]
+
+
 @njit(inline="always", **_JIT)  # into twin_steps: the record unpacked once per run of steps
-def aero_step_plant(t, dt, ar, omega, ctrl_rotor, c_F, qpos, qvel, q_free, vehicle, xfrc, xpos, xmat, xipos):
+def aero_step_plant(t, dt, ar, omega, ctrl_rotor, c_F, qpos, qvel, q_free, vehicle, xpos, xmat, xipos):
     """One physics step's aerodynamics at time ``t`` on ``ar`` (an ``AeroArrays``): sets
-    the rotor actuators ``ctrl_rotor`` (6,) to c_F omega_eff^2 thrust_factor and adds the aerodynamic
-    forces to ``xfrc`` (nbody, 6; the caller has cleared it this step). ``omega`` (6,): the motors'
-    state (rad/s). The vehicle's pose
-    and twist come from ``qpos``/``qvel`` (this step's); the arm elements' from ``xpos``/``xmat``/
-    ``cvel`` (the last step's kinematics, as the disturbances use them)."""
+    the rotor actuators ``ctrl_rotor`` (6,) to c_F omega_eff^2 thrust_factor and the aerodynamic
+    forces as generalized forces in ``ar.qfrc`` (MjData.qfrc_applied, renewed every step: a force on a
+    body deep in the arm's chain would cost MuJoCo's ``xfrc_applied`` two dense Jacobians a step).
+    ``omega`` (6,): the motors' state (rad/s). The vehicle's pose and twist come from ``qpos``/``qvel``
+    (this step's); the arm elements' and the dofs' motions from ``xpos``/``xmat``/``cvel``/``cdof``
+    (the last step's kinematics, as the disturbances use them)."""
     prm, R, tmp, d_free = ar.prm, ar.R_IB, ar.tmp, ar.d_free
     k = ar.noise_i[0]
     if k >= ar.normals.shape[0]:  # never in a twin (AeroPlant.before_run refills): reuse rather than overrun
@@ -231,8 +278,11 @@ def aero_step_plant(t, dt, ar, omega, ctrl_rotor, c_F, qpos, qvel, q_free, vehic
                    ar.thrust_factor, ar.wrench_I, ar.scratch, ar.disc_axes_B)
     for j in range(6):
         ctrl_rotor[j] = c_F * ar.omega_eff[j] * ar.omega_eff[j] * ar.thrust_factor[j]
-    for i in range(6):
-        xfrc[vehicle, i] += ar.wrench_I[i]
+    qfrc, cdof, dof_parent = ar.qfrc, ar.cdof, ar.dof_parent
+    qfrc[:] = 0.0
+    com = ar.subtree_com[vehicle]  # the robot is one tree under the vehicle's free joint
+    w = ar.wrench_I
+    add_wrench_qfrc(ar.vehicle_dof, dof_parent, cdof, com, xipos[vehicle], w[0], w[1], w[2], w[3], w[4], w[5], qfrc)
     for i in range(3):
         ar.airspeed_B[i] = (R[0, i] * (v_IB[0] - wb[0]) + R[1, i] * (v_IB[1] - wb[1]) + R[2, i] * (v_IB[2] - wb[2]))
     # arm segments and tool: cross-flow drag in wind plus the rotors' wake, at each element's centre (the wake
@@ -240,7 +290,6 @@ def aero_step_plant(t, dt, ar, omega, ctrl_rotor, c_F, qpos, qvel, q_free, vehic
     coef = ar.coef
     rho, cd, radius = coef[C_RHO], prm[P_ARM_CD], coef[C_RADIUS]
     core, growth = coef[C_WAKE_CORE], coef[C_WAKE_GROWTH]
-    com = ar.subtree_com[vehicle]
     p, ax, air, F = tmp[0], tmp[1], tmp[2], tmp[3]
     ar.arm_F_I[:] = 0.0
     for e in range(ar.el_body.shape[0]):
@@ -262,14 +311,7 @@ def aero_step_plant(t, dt, ar, omega, ctrl_rotor, c_F, qpos, qvel, q_free, vehic
         air[1] = cv[4] + cv[2] * r0 - cv[0] * r2 - air[1] - W[1]
         air[2] = cv[5] + cv[0] * r1 - cv[1] * r0 - air[2] - W[2]
         cylinder_drag_I(rho, cd, ar.el_diam[e], ar.el_len[e], air, ax, F)
-        b = ar.el_carrier[e]
-        c0, c1, c2 = p[0] - xipos[b, 0], p[1] - xipos[b, 1], p[2] - xipos[b, 2]
-        xfrc[b, 0] += F[0]
-        xfrc[b, 1] += F[1]
-        xfrc[b, 2] += F[2]
-        xfrc[b, 3] += c1 * F[2] - c2 * F[1]
-        xfrc[b, 4] += c2 * F[0] - c0 * F[2]
-        xfrc[b, 5] += c0 * F[1] - c1 * F[0]
+        add_wrench_qfrc(ar.el_dof[e], dof_parent, cdof, com, p, F[0], F[1], F[2], 0.0, 0.0, 0.0, qfrc)
         for i in range(3):
             ar.arm_F_I[i] += F[i]
     rotor_phase_step(ar.phi, ar.omega_eff, ar.spin, dt)

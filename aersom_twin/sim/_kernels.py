@@ -20,9 +20,21 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from aersom_twin.sim._aero_kernel import AeroBlocks, aero_step_plant, aero_views, rays_if_due
+from aersom_twin.sim._aero_kernel import aero_blocks_at, aero_step_plant, aero_views, rays_if_due
 from aersom_twin.sim._dist_kernel import apply_disturbances
 from aersom_twin.sim._mjlib import mj_step as _mj_step
+from aersom_twin.sim._views import (
+    FLOAT,
+    INT,
+    b1c1_at,
+    f8a2_at,
+    f8c1_at,
+    f8c2_at,
+    f8c3_at,
+    i8c1_at,
+    int_at,
+    pack,
+)
 
 _JIT = dict(cache=True, error_model="numpy")  # IEEE division (inf/nan), as numpy arrays give
 
@@ -293,8 +305,8 @@ def pressure_sample(p, meas, pr_i, pr_f, noise):
 class TwinArrays(NamedTuple):
     """What ``twin_steps`` works on that is fixed for a Twin: scalars and the arrays of its plant
     models, sensors and MjData (every owner updates its arrays in place, so the record is built
-    once, when the twin binds its loop). Grouped by owner. Passed as ``tuple(record)``: numba
-    types a plain tuple of arrays in C, a NamedTuple in Python (~25 us a call)."""
+    once, when the twin binds its loop). Grouped by owner. Passed by address (``twin_tables``, and
+    ``twin_views`` inside the loop): as a tuple, numba would unbox its 53 arrays on every call (~11 us)."""
 
     dt: float  # physics step, s
     m_ptr: int  # mjModel* / mjData* of the twin, as integers
@@ -368,22 +380,57 @@ class TwinArrays(NamedTuple):
     pr_f: np.ndarray
     pr_noise: np.ndarray
 
+# each field's kind for ``_views.pack`` (by name; the order is TwinArrays')
+TWIN_KINDS = dict(
+    dt=FLOAT, m_ptr=INT, d_ptr=INT, pn_st='f8c1', pn_prm='f8c1', p_chamber='f8c1', on_until='f8c1', valve_on='b1c1',
+    duty='f8c1', play_s='f8c2', play_r='f8c1', play_w='f8c1', p_effective='f8c1', p_meas='f8c1', jam_on_kpa=FLOAT,
+    jam_off_kpa=FLOAT, q_xy='f8a2', rest_xy='f8c2', k_xy='f8c1', dk_xy='f8c1', stiff_xy='f8a2', ctrl_chamber='f8c1',
+    force_per_kpa=FLOAT, omega='f8c1', w_cmd='f8c1', motor_a=FLOAT, ctrl_rotor='f8c1', c_F=FLOAT, sv='f8c1',
+    sp='f8c1', qpos='f8c1', qvel='f8c1', q_rot=INT, d_rot=INT, ctrl='f8c1', act_servo=INT, act_friction=INT,
+    friction_Nm=FLOAT, friction_reg=FLOAT, dist_state='f8c1', tip_F='f8c1', tip_site=INT, tip_body=INT, vehicle=INT,
+    xfrc='f8c2', xpos='f8c2', xmat='f8c2', xipos='f8c2', site_xpos='f8c2', ext_wrench_B='f8c1', q_free=INT,
+    base=INT, mc_i='i8c1', mc_f='f8c1', ring_t='f8c1', ring_p='f8c2', ring_R='f8c3', ring_tip='f8c2',
+    mc_noise='f8c2', mc_tip_noise='f8c2', mc_tmp='f8c3', pr_i='i8c1', pr_f='f8c1', pr_noise='f8c2',
+)
+assert tuple(TWIN_KINDS) == TwinArrays._fields
+
+
+def twin_tables(record: TwinArrays) -> tuple[np.ndarray, np.ndarray, tuple]:
+    """(table, floats, the arrays kept) of ``record`` for ``twin_steps`` (``_views.pack``)."""
+    return pack(tuple(record), tuple(TWIN_KINDS.values()))
+
+
+@njit(inline="always", **_JIT)
+def twin_views(t, f):
+    """The ``TwinArrays`` of ``twin_tables``' (table, floats): views of the same memory (positions as
+    TWIN_KINDS orders them: tests/test_sim_views.py checks every field against the record)."""
+    return TwinArrays(
+        f[0], int_at(t, 1), int_at(t, 2), f8c1_at(t, 3), f8c1_at(t, 4), f8c1_at(t, 5), f8c1_at(t, 6), b1c1_at(t, 7),
+        f8c1_at(t, 8), f8c2_at(t, 9), f8c1_at(t, 10), f8c1_at(t, 11), f8c1_at(t, 12), f8c1_at(t, 13), f[14], f[15],
+        f8a2_at(t, 16), f8c2_at(t, 17), f8c1_at(t, 18), f8c1_at(t, 19), f8a2_at(t, 20), f8c1_at(t, 21), f[22],
+        f8c1_at(t, 23), f8c1_at(t, 24), f[25], f8c1_at(t, 26), f[27], f8c1_at(t, 28), f8c1_at(t, 29), f8c1_at(t, 30),
+        f8c1_at(t, 31), int_at(t, 32), int_at(t, 33), f8c1_at(t, 34), int_at(t, 35), int_at(t, 36), f[37], f[38],
+        f8c1_at(t, 39), f8c1_at(t, 40), int_at(t, 41), int_at(t, 42), int_at(t, 43), f8c2_at(t, 44), f8c2_at(t, 45),
+        f8c2_at(t, 46), f8c2_at(t, 47), f8c2_at(t, 48), f8c1_at(t, 49), int_at(t, 50), int_at(t, 51), i8c1_at(t, 52),
+        f8c1_at(t, 53), f8c1_at(t, 54), f8c2_at(t, 55), f8c3_at(t, 56), f8c2_at(t, 57), f8c2_at(t, 58), f8c2_at(t, 59),
+        f8c3_at(t, 60), i8c1_at(t, 61), f8c1_at(t, 62), f8c2_at(t, 63),
+    )
+
 
 @njit(nogil=True, **_JIT)  # no Python objects inside: other threads (the dashboard's server) run meanwhile
 def twin_steps(n, t, skip_pneumatics_first, t_next_flight, t_next_arm, p_cmd, jam, layer_mode, kf, qc, eta_target,
-               dist_table, arrays, aero):
+               dist_table, twin_table, twin_floats, aero_table):
     """Up to ``n`` physics steps (plant, external forces, ``mj_step``, motion-capture samples)
-    from time ``t`` on the twin's ``arrays`` (the fields of a ``TwinArrays``); stops early before a step at which a
-    controller is due, when the mocap ring or a sensor's noise rows need Python, or (code
+    from time ``t`` on the twin's ``TwinArrays`` (``twin_tables``' table and floats); stops early
+    before a step at which a controller is due, when the mocap ring or a sensor's noise rows need Python, or (code
     JAM_SWITCH) when the layer pressure crosses a jam threshold, after that step's pneumatics
-    (Python switches the layer, then calls again with ``skip_pneumatics_first``). ``aero``: an
-    ``AeroBlocks`` tuple, the rotors' thrust and the aerodynamic forces from
-    ``_aero_kernel.aero_step_plant`` on it; None in vacuum, c_F omega^2 (numba compiles the loop once for
-    each, the vacuum one without the air: its 12 arrays cost ~0.13 us each to pass). Returns (steps
-    completed, time, code)."""
-    a = TwinArrays(*arrays)
-    if aero is not None:
-        ae = aero_views(AeroBlocks(*aero))
+    (Python switches the layer, then calls again with ``skip_pneumatics_first``). ``aero_table``: the
+    ``AeroBlocks``' (``_aero_kernel.aero_tables``), the rotors' thrust and the aerodynamic forces from
+    ``_aero_kernel.aero_step_plant`` on them; None in vacuum, c_F omega^2 (numba compiles the loop once for
+    each, the vacuum one without the air's code). Returns (steps completed, time, code)."""
+    a = twin_views(twin_table, twin_floats)
+    if aero_table is not None:
+        ae = aero_views(aero_blocks_at(aero_table))
         rays_if_due(t, ae, a.m_ptr, a.d_ptr, a.site_xpos)
     dt, pst, pr_f, pr_noise, mc_f = a.dt, a.pn_st, a.pr_f, a.pr_noise, a.mc_f
     omega, w_cmd, qpos, qvel, ctrl = a.omega, a.w_cmd, a.qpos, a.qvel, a.ctrl
@@ -415,17 +462,15 @@ def twin_steps(n, t, skip_pneumatics_first, t_next_flight, t_next_arm, p_cmd, ja
         qd = qvel[a.d_rot]
         ctrl[a.act_servo] = servo_torque(a.sv, a.sp, eta_target, qpos[a.q_rot], qd, dt)
         ctrl[a.act_friction] = gear_friction(qd, a.friction_Nm, a.friction_reg)
-        if aero is not None:
-            a.dist_state[0] = 1.0  # xfrc_applied cleared: the aerodynamic forces are renewed every step
-        else:
+        if aero_table is None:
             for j in range(omega.shape[0]):
                 a.ctrl_rotor[j] = omega[j] * omega[j] * a.c_F
         if a.dist_state[0] != 0.0 or a.dist_state[1] != 0.0 or dist_table.shape[0] > 0:
             apply_disturbances(t, dist_table, a.dist_state, a.tip_F, a.tip_site, a.tip_body, a.vehicle, a.xfrc, a.xpos,
                                a.xmat, a.xipos, a.site_xpos, a.ext_wrench_B)
-        if aero is not None:
-            aero_step_plant(t, dt, ae, omega, a.ctrl_rotor, a.c_F, qpos, qvel, a.q_free, a.vehicle,
-                            a.xfrc, a.xpos, a.xmat, a.xipos)
+        if aero_table is not None:
+            aero_step_plant(t, dt, ae, omega, a.ctrl_rotor, a.c_F, qpos, qvel, a.q_free, a.vehicle, a.xpos, a.xmat,
+                            a.xipos)
         _mj_step(a.m_ptr, a.d_ptr)
         t = t + dt  # what mj_step did to d.time
         k += 1
@@ -455,4 +500,4 @@ def _stamp_dependencies(dispatcher, files) -> None:
 
 _HERE = Path(__file__).resolve().parent
 _stamp_dependencies(twin_steps, sorted((_HERE.parent / "aero").glob("*.py"))
-                    + [_HERE / f"{name}.py" for name in ("_aero_kernel", "_dist_kernel", "_mjlib")])
+                    + [_HERE / f"{name}.py" for name in ("_aero_kernel", "_dist_kernel", "_mjlib", "_views")])

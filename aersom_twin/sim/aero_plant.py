@@ -48,6 +48,7 @@ from aersom_twin.sim._aero_kernel import (
     AeroBlocks,
     aero_arrays_of,
     aero_blocks,
+    aero_tables,
 )
 from aersom_twin.sim.addresses import ModelAddresses, is_descendant
 from aersom_twin.sim.config import TwinConfig
@@ -88,13 +89,12 @@ class AeroTelemetry(NamedTuple):
 
 
 def drag_elements(model: mujoco.MjModel, robot: RobotParams, end_effector: str) -> tuple[np.ndarray, ...]:
-    """(body (n,) int64, carrier (n,) int64, centre (n, 3) and unit axis (n, 3) in the body frame,
+    """(body (n,) int64, centre (n, 3) and unit axis (n, 3) in the body frame,
     length (n,), diameter (n,)) of the cylinders the arm's drag acts on: the soft arm in
     ``ARM_DRAG_STATIONS`` pieces of equal length, each on the segment body its centre lies in (along
     that body's z; the chain as sim/model.py lays it out: a half-pitch stub on arm_base, segments of one
     pitch, a half-pitch last one), or the rigid arm whole; and the tool on ee_mount. The force of each
-    is applied to its ``carrier`` body (with its moment): its own body, the tool's the last piece's.
-    Few carriers: a force on a body deep in the arm's chain costs MuJoCo a Jacobian every step."""
+    acts on that body at the element's centre."""
     ap = robot.soft_arm
     rows = []
     if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "arm_rigid") >= 0:
@@ -109,16 +109,23 @@ def drag_elements(model: mujoco.MjModel, robot: RobotParams, end_effector: str) 
             s_c = (i + 0.5) * piece
             b = max(k for k in range(len(starts)) if starts[k] <= s_c)
             rows.append((names[b], s_c - starts[b], piece, ap.diameter_m))
-    carrier = [model.body(rows[k][0]).id for k in range(len(rows))]
     L_ee = EE_LENGTH_M[end_effector]
     if L_ee > 0:
         rows.append(("ee_mount", L_ee / 2, L_ee, TOOL_WIDTH_M[end_effector]))
-        carrier.append(carrier[-1])
     body = np.array([model.body(name).id for name, *_ in rows], np.int64)
     centre = np.array([[0.0, 0.0, z] for _, z, _, _ in rows])
     axis = np.tile([0.0, 0.0, 1.0], (len(rows), 1))
-    return (body, np.array(carrier, np.int64), centre, axis, np.array([r[2] for r in rows]),
+    return (body, centre, axis, np.array([r[2] for r in rows]),
             np.array([r[3] for r in rows]))
+
+
+def last_dof(model: mujoco.MjModel, body: int) -> int:
+    """The last dof of the chain that moves ``body`` (its own, else its nearest moving ancestor's; -1: none),
+    where ``_aero_kernel.add_wrench_qfrc`` starts its walk down ``dof_parentid``."""
+    b = body
+    while b > 0 and model.body_dofnum[b] == 0:
+        b = int(model.body_parentid[b])
+    return int(model.body_dofadr[b] + model.body_dofnum[b] - 1) if b > 0 else -1
 
 
 def surface_geoms(model: mujoco.MjModel, vehicle: int, radius_m: float) -> np.ndarray:
@@ -137,14 +144,15 @@ def surface_geoms(model: mujoco.MjModel, vehicle: int, radius_m: float) -> np.nd
 
 class AeroPlant:
     """The air of one twin. ``enabled`` False: the twin flies in vacuum (the kernel never reads the
-    arrays). ``arrays``: the ``AeroBlocks`` tuple for ``twin_steps`` (rebuilt by ``reset``)."""
+    arrays). ``table``: the ``AeroBlocks``' address table for ``twin_steps`` (rebuilt by ``reset``,
+    ``set_wind`` and ``add_gust``; the blocks are kept with it)."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, addr: ModelAddresses, config: TwinConfig,
                  dt: float) -> None:
         """``config``: the twin's, resolved (its ``robot``, ``wind``, ``aerodynamics`` and tool)."""
         self.model, self.data, self.addr, self.robot = model, data, addr, config.robot
         robot = config.robot
-        self.wind_config, self.enabled, self.dt = config.wind, bool(config.aerodynamics), float(dt)
+        self.wind_config, self._enabled, self.dt = config.wind, bool(config.aerodynamics), float(dt)
         self.wind_ramp_s = float(config.wind_ramp_s)
         end_effector = config.model.end_effector
         g = rotor_geometry(robot.vehicle)
@@ -158,11 +166,12 @@ class AeroPlant:
         self._cF, self._kappa = vp.thrust_coeff_N_s2, vp.torque_coeff_Nm_s2 / vp.thrust_coeff_N_s2
         self._elements = drag_elements(model, robot, end_effector)
         self._rotor_site = np.array([model.site(f"rotor{j + 1}").id for j in range(6)], np.int64)
+        self._el_dof = np.array([last_dof(model, int(b)) for b in self._elements[0]], np.int64)
         self._need = math.ceil(RUN_HORIZON_S / self.dt) + 2  # steps one compiled run may take
         self._rows = max(NORMAL_ROWS, 4 * self._need)
         surf = np.flatnonzero(surface_geoms(model, addr.vehicle, robot.aero.rotor_radius_m))
         self._surfaces = np.array([(g, model.geom_type[g]) for g in surf], np.int32).reshape(-1, 2)
-        self.arrays: tuple = ()
+        self.table: np.ndarray | None = None
 
     def reset(self, seq: np.random.SeedSequence) -> None:
         """Wind, rotor angles and speed noise from ``seq``; the ray casts run before the next step."""
@@ -179,20 +188,32 @@ class AeroPlant:
         phi = initial_rotor_phases(rng)
         noise = initial_motor_noise(rng, self.robot)
         m, d = self.model, self.data
-        body, carrier, centre, axis, length, diam = self._elements
+        body, centre, axis, length, diam = self._elements
         p_BR, z_BR, spin = self._geom
         self._ramping = True
         wp, table, gusts = self.wind.kernel_arrays()
         self._use(aero_blocks(self.addr.d_free, self._coef, prm, wp, table, gusts, self._rows, self._rotor_site,
                               self._surfaces, d.site_xmat, d.geom_xpos, d.geom_xmat, m.geom_size, d.cvel,
-                              d.subtree_com, len(body)))
+                              d.subtree_com, d.cdof, d.qfrc_applied, m.dof_parentid.astype(np.int64),
+                              last_dof(m, self.addr.vehicle), len(body)))
         tel = self._tel  # views into the blocks: filled in place
         rng.standard_normal(out=tel.normals)  # the speed-noise draws ahead (before_run refills them)
         tel.p_BR[:], tel.z_BR[:], tel.spin[:], tel.phi[:], tel.noise_state[:] = p_BR, z_BR, spin, phi, noise
         tel.disc_axes_B[:] = self._disc_axes_B
         tel.d_below[:], tel.d_above[:], tel.thrust_factor[:], tel.thrust_factor_air[:] = math.inf, math.inf, 1.0, 1.0
-        tel.el_body[:], tel.el_carrier[:], tel.el_p[:], tel.el_axis[:] = body, carrier, centre, axis
+        tel.el_body[:], tel.el_dof[:], tel.el_p[:], tel.el_axis[:] = body, self._el_dof, centre, axis
         tel.el_len[:], tel.el_diam[:] = length, diam
+
+    @property
+    def enabled(self) -> bool:
+        """The twin flies in air (False: vacuum, and the air's generalized forces are gone)."""
+        return self._enabled
+
+    @enabled.setter
+    def enabled(self, on: bool) -> None:
+        self._enabled = bool(on)
+        if not on:  # the compiled loop in vacuum leaves qfrc_applied alone: the air's last forces would stay
+            self.data.qfrc_applied[:] = 0.0
 
     def set_wind(self, config: WindConfig, t_s: float) -> None:
         """Replace the wind from ``t_s`` (the twin's time) on: a new field of ``config`` (its gusts' ``at_s``
@@ -213,8 +234,9 @@ class AeroPlant:
         self._use(self._blocks._replace(gusts=self.wind.kernel_arrays()[2]))
 
     def _use(self, blocks: AeroBlocks) -> None:
-        """``blocks`` for the kernel (``arrays``) and, named, for the telemetry (``_tel``: views of them)."""
-        self._blocks, self._tel, self.arrays = blocks, aero_arrays_of(blocks), tuple(blocks)
+        """``blocks`` for the kernel (``table``) and, named, for the telemetry (``_tel``: views of them)."""
+        self._blocks, self._tel = blocks, aero_arrays_of(blocks)
+        self.table, self._kept = aero_tables(blocks)
         self._tel.prm[P_T_AIR] = -math.inf  # a wind set or a gust added is felt from the next step on
 
     def before_run(self, t_s: float) -> float:
@@ -255,4 +277,4 @@ class AeroPlant:
 
 
 __all__ = ["AeroPlant", "AeroTelemetry", "RAY_PERIOD_S", "RUN_HORIZON_S", "AIR_PERIOD_S", "drag_elements",
-           "surface_geoms"]
+           "last_dof", "surface_geoms"]

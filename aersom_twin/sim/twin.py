@@ -133,7 +133,9 @@ class Twin:
         self._body_names: list[tuple[str, int]] | None = None
         self._sensors_key: tuple | None = None  # sensors(): one reading per state (see there)
         self._sensors_last: Sensors | None = None
-        self._arrays = tuple(self._bind_kernel())  # a plain tuple: see _kernels.TwinArrays
+        # by address (see _kernels.TwinArrays): the record keeps its arrays alive as long as the tables
+        self._record = self._bind_kernel()
+        self._table, self._floats, _ = _k.twin_tables(self._record)
         self.reset(0)
         self._run_kernel(0, False, d.time)  # load (or compile) the loop now, not in the first step
 
@@ -475,10 +477,10 @@ class Twin:
         air = None  # vacuum: the loop compiled without the air
         if self.aero.enabled:  # the air prepared for the run (which it bounds)
             t_flight = min(t_flight, self.aero.before_run(t))
-            air = self.aero.arrays
+            air = self.aero.table
         return _k.twin_steps(
             n, t, skip_pneu, t_flight, t_arm, c_float64(cmd.chamber_pressure_cmd_kpa), bool(cmd.jam), mode, kf, qc,
-            float(cmd.eta_target_rad), self.disturbances.table, self._arrays, air,
+            float(cmd.eta_target_rad), self.disturbances.table, self._table, self._floats, air,
         )
 
     def _check(self) -> None:
