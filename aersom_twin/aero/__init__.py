@@ -18,17 +18,17 @@ Integration into the plant (what a physics step needs; nothing here touches MuJo
    ``initial_motor_noise(rng, robot)`` and ``motor_noise_coefficients(dt, robot)``.
 2. Before each compiled run of steps up to t_end: ``wind.prepare(t_end)`` (<= ``lookahead_s`` ahead) and
    hand ``wind.kernel_arrays()`` (fixed arrays, refilled in place) and normal draws for the noise down.
-3. Per physics step, in the kernel: ``motor_noise_step``; omega_eff = omega (1 + noise);
-   ``rotor_frames_I``; ``wind_at`` at the 6 hubs and the body (and ``wind_at_points`` along the arm);
-   two ray casts per rotor from its hub, along -z_R and +z_R, against the scene only (not the robot's
-   own arm, whose wake blockage is no ground effect), miss -> inf; ``aero_step``, which is
-   ``rotor_air_step`` (what follows the airspeed) then ``vibration_step`` (what follows the rotor angle:
-   blade pass, unbalance; its ``disc_axes_B``: the discs' unbalance axes fixed in B, rotated rather than
-   projected); rotor thrust = c_F omega_eff^2 thrust_factor; add ``wrench_I`` at the centre of mass
-   (the twin writes it and the arm's drag as generalized forces, qfrc_applied); for arm segments, air = wind + ``wake_velocity_I`` and ``cylinder_drag_I``;
-   ``rotor_phase_step``; after the steps the Python side calls ``wind.step`` for the elapsed time (or sets
-   its clock by stepping). The twin's plant calls ``rotor_air_step``, the wind and the wake at 200 Hz and
-   holds them, the rest every step (sim/aero_plant.py ``AIR_PERIOD_S`` says why).
+3. Per physics step, in the kernel: ``motor_noise_step``; omega_eff = omega (1 + noise); ``rotor_frames_I``;
+   ``wind_at`` at the 6 hubs and the body (and ``wind_at_points`` along the arm); two ray casts per rotor from
+   its hub, along -z_R and +z_R, against the scene only (not the robot's own arm, whose wake blockage is no
+   ground effect), miss -> inf; ``aero_step``, which is ``rotor_air_step`` (what follows the airspeed) then
+   ``vibration_step`` (what follows the rotor angle: blade pass, unbalance; its ``disc_axes_B``: the discs'
+   unbalance axes fixed in B, rotated rather than projected); rotor thrust = c_F omega_eff^2 thrust_factor;
+   add ``wrench_I`` at the centre of mass (the twin writes it and the arm's drag as generalized forces,
+   qfrc_applied); for arm segments, air = wind + ``wake_velocity_I`` and ``cylinder_drag_I``;
+   ``rotor_phase_step``; after the steps the Python side calls ``wind.step`` for the elapsed time (or sets its
+   clock by stepping). The twin's plant calls ``rotor_air_step``, the wind and the wake at 200 Hz and holds
+   them, the rest every step (sim/aero_plant.py ``AIR_PERIOD_S`` says why).
 4. Recording: a ``/wind`` channel per controller tick: t_s, wind at the body (3, I), airspeed of the body
    (3, B), thrust factors (6,), induced velocities (6,), the aero wrench (6, I).
 """
