@@ -2,6 +2,9 @@
 records comes back inside compiled code as the same memory with the same shape, strides and values, and a
 field of the wrong kind is refused before anything runs."""
 
+import copy
+import pickle
+
 import numpy as np
 import pytest
 from numba import njit
@@ -69,3 +72,10 @@ def test_a_field_of_the_wrong_kind_is_refused_with_its_position():
         pack((1.5, 3, [0.0] * 4, np.zeros((3, 3))), kinds)
     with pytest.raises(ValueError, match="a record of 4 fields got 3 values"):
         pack(good[:3], kinds)
+
+
+def test_a_twin_cannot_be_copied_since_its_loop_holds_its_arrays_by_address():
+    twin = build_twin(TwinConfig())
+    for clone in (copy.copy, copy.deepcopy, pickle.dumps):
+        with pytest.raises(TypeError, match="a Twin cannot be copied or pickled: build another"):
+            clone(twin)

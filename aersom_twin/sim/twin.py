@@ -139,6 +139,10 @@ class Twin:
         self.reset(0)
         self._run_kernel(0, False, d.time)  # load (or compile) the loop now, not in the first step
 
+    def __reduce_ex__(self, protocol):  # what copy.copy, copy.deepcopy and pickle all call
+        # the compiled loop holds this twin's arrays by address: a copy would step the original's memory
+        raise TypeError("a Twin cannot be copied or pickled: build another (sim.build_twin) from its config")
+
     @property
     def omega(self) -> np.ndarray:
         """Rotor speeds (6,) rad/s, the motors' state (the twin's own array)."""
