@@ -324,7 +324,10 @@ def test_wind_experiment_plots_are_written_as_pngs_beside_the_json(tmp_path):
     wind = experiments.load("wind")
     report = wind.run(0, winds_m_s=(0.0, 4.0), hover_s=1.0, ramp_s=0.5, measure_from_s=0.5,
                       hub_heights_radii=(2.0, 6.0))
-    assert len(report["cases"]) == 4 and len(report["ground_effect"]) == 2
+    assert len(report["cases"]) == 8 and len(report["ground_effect"]) == 2
+    assert [(c["turbulence"], c["jammed"], c["wind_m_s"]) for c in report["cases"]] == [
+        (t, j, w) for t in ("light", "none") for j in (True, False) for w in (0.0, 4.0)]
+    assert set(report["held_5cm_steady_m_s"]) == {"jammed", "unjammed"}
     paths = write_plots(wind, "wind", report, tmp_path / "plots")
     assert [p.name for p in paths] == ["wind.json", "wind_position_error.png", "wind_attitude_error.png",
                                        "wind_saturation.png", "wind_ground_effect.png"]

@@ -6,8 +6,10 @@ which flew indoors).
   (the intensities and scale lengths of W20 = 15 kt at the hover height, whatever the mean), the
   stiffening layer jammed and unjammed. Per case, over the last 5 s: the largest position and attitude
   errors, the fraction of controller ticks with a rotor command at its limit (0 or the maximum speed),
-  and whether the flight was lost (|e_p| > 1 m or tilt > 60 deg ends it). ``held_5cm_m_s``: the largest
-  wind held within 5 cm, per layer state (None: not even calm air).
+  and whether the flight was lost (|e_p| > 1 m or tilt > 60 deg ends it). The same winds again without
+  turbulence (``turbulence`` "none": the mean wind alone, rising over the same 3 s), which tells the
+  turbulence's part from the mean wind's. ``held_5cm_m_s``: the largest wind held within 5 cm, per layer
+  state, with light turbulence; ``held_5cm_steady_m_s`` the same without it (None: not even calm air).
 * Ground effect: the vehicle on the test stand with its rotor hubs at 1.7 .. 12 rotor radii above the
   floor, rotors at the hover speeds: the mean thrust factor against Cheeseman & Bennett's
   1 / (1 - (R / 4 z)^2) at each rotor's distance to the floor along its axis, z_hub / cos(tilt) (the
@@ -54,12 +56,19 @@ def light_turbulence(mean_m_s: float, altitude_m: float = HOVER_Z_M) -> Turbulen
     return preset_turbulence("light", mean_m_s, altitude_m)
 
 
+TURBULENCE_CASES = ("light", "none")
+
+
 def hover_in_wind(wind_m_s: float, jammed: bool, seed: int, robot: RobotParams = PAPER_ROBOT, *,
-                  hover_s: float = HOVER_S, ramp_s: float = RAMP_S, measure_from_s: float = MEASURE_FROM_S) -> dict:
-    """One station-keeping case (see the module docstring)."""
+                  hover_s: float = HOVER_S, ramp_s: float = RAMP_S, measure_from_s: float = MEASURE_FROM_S,
+                  turbulence: str = "light") -> dict:
+    """One station-keeping case (see the module docstring); ``turbulence`` one of TURBULENCE_CASES."""
+    if turbulence not in TURBULENCE_CASES:
+        raise ValueError(f"turbulence must be one of {TURBULENCE_CASES}, got {turbulence!r}")
     p0 = np.array([0.0, 0.0, HOVER_Z_M])
+    turb = light_turbulence(wind_m_s) if turbulence == "light" else TurbulenceConfig()
     cfg = TwinConfig(robot=robot, p_IB0_m=tuple(p0), aerodynamics=True, wind_ramp_s=ramp_s,
-                     wind=WindConfig(mean_m_s=(wind_m_s, 0.0, 0.0), turbulence=light_turbulence(wind_m_s)))
+                     wind=WindConfig(mean_m_s=(wind_m_s, 0.0, 0.0), turbulence=turb))
     twin = build_twin(cfg, seed=seed, jammed=jammed, flight=FlightController(FlightControllerConfig.for_robot(robot)))
     twin.set_command(jam=jammed)
     w_max = robot.vehicle.rotor_speed_max_rad_s
@@ -81,7 +90,7 @@ def hover_in_wind(wind_m_s: float, jammed: bool, seed: int, robot: RobotParams =
             w = twin.command.rotor_speed_cmd_rad_s
             sat.append(bool(np.any(w <= 1e-6) or np.any(w >= w_max - 1e-6)))
     return {
-        "wind_m_s": wind_m_s, "jammed": jammed, "lost": lost,
+        "wind_m_s": wind_m_s, "turbulence": turbulence, "jammed": jammed, "lost": lost,
         "max_position_error_cm": None if lost else round(100 * max(e_p), 2),
         "max_attitude_error_deg": None if lost else round(max(e_a), 2),
         "saturated_fraction": None if lost else round(float(np.mean(sat)), 4),
@@ -121,15 +130,17 @@ def run(seed: int = 0, robot: RobotParams = PAPER_ROBOT, *, winds_m_s: tuple[flo
     if not 0.0 <= measure_from_s < hover_s:
         raise ValueError(f"measure_from_s must be in [0, hover_s = {hover_s:g}) s, got {measure_from_s:g}")
     timing = {"hover_s": hover_s, "ramp_s": ramp_s, "measure_from_s": measure_from_s}
-    cases = [hover_in_wind(w, j, seed, robot, **timing) for j in (True, False) for w in winds_m_s]
-    held = {}
-    for j, name in ((True, "jammed"), (False, "unjammed")):
-        ok = [c["wind_m_s"] for c in cases if c["jammed"] == j and c["lost"] is None
-              and c["max_position_error_cm"] <= 100 * HELD_M]
-        held[name] = max(ok) if ok else None
+    cases = [hover_in_wind(w, j, seed, robot, turbulence=turb, **timing)
+             for turb in TURBULENCE_CASES for j in (True, False) for w in winds_m_s]
+    held = {turb: {} for turb in TURBULENCE_CASES}
+    for turb in TURBULENCE_CASES:
+        for j, name in ((True, "jammed"), (False, "unjammed")):
+            ok = [c["wind_m_s"] for c in cases if c["turbulence"] == turb and c["jammed"] == j and c["lost"] is None
+                  and c["max_position_error_cm"] <= 100 * HELD_M]
+            held[turb][name] = max(ok) if ok else None
     return {"experiment": "wind", "seed": seed, "hover_s": hover_s, "ramp_s": ramp_s,
-            "measured_from_s": measure_from_s, "cases": cases, "held_5cm_m_s": held,
-            "ground_effect": ground_effect(robot, hub_heights_radii)}
+            "measured_from_s": measure_from_s, "cases": cases, "held_5cm_m_s": held["light"],
+            "held_5cm_steady_m_s": held["none"], "ground_effect": ground_effect(robot, hub_heights_radii)}
 
 
 def passed(report: dict) -> bool:
@@ -142,13 +153,15 @@ def render(report: dict) -> str:
         layer = "jammed" if c["jammed"] else "unjammed"
         what = c["lost"] or (f"{c['max_position_error_cm']:.1f} cm, {c['max_attitude_error_deg']:.1f} deg, "
                              f"saturated {100 * c['saturated_fraction']:.0f} %")
-        rows.append((f"{c['wind_m_s']:4.1f} m/s {layer}", "-", what))
-    for name, v in report["held_5cm_m_s"].items():
-        rows.append((f"largest wind held within 5 cm ({name})", "-", "none" if v is None else f"{v:g} m/s"))
+        air = "light turbulence" if c["turbulence"] == "light" else "steady"
+        rows.append((f"{c['wind_m_s']:4.1f} m/s {air}, {layer}", "-", what))
+    for key, air in (("held_5cm_m_s", "light turbulence"), ("held_5cm_steady_m_s", "steady")):
+        for name, v in report[key].items():
+            rows.append((f"largest wind held within 5 cm ({air}, {name})", "-", "none" if v is None else f"{v:g} m/s"))
     for r in report["ground_effect"]:
         rows.append((f"ground effect z = {r['hub_height_radii']:g} R", f"{r['cheeseman_bennett']:.4f}",
                      f"{r['thrust_ratio']:.4f}"))
-    return render_rows("Station keeping in wind (light turbulence) and ground effect (twin in air)", rows,
+    return render_rows("Station keeping in wind (light turbulence, steady) and ground effect (twin in air)", rows,
                        header=("case", "model", "twin"))
 
 
@@ -170,17 +183,20 @@ def plots(report: dict, folder: Path) -> list[Path]:
               ("saturated_fraction", "ticks with a rotor at its limit (fraction)", "wind_saturation.png"))
     for key, label, name in curves:
         fig, ax = plt.subplots(figsize=(6.0, 4.0), dpi=100)
-        for jammed, style in ((True, "o-"), (False, "s--")):
-            cs = [c for c in report["cases"] if c["jammed"] == jammed]
+        for (turb, jammed), style in zip(((t, j) for t in TURBULENCE_CASES for j in (True, False)),
+                                         ("o-", "s--", "^-", "v--"), strict=True):
+            what = f"{'jammed' if jammed else 'unjammed'}, {'light turbulence' if turb == 'light' else 'steady'}"
+            cs = [c for c in report["cases"] if c["jammed"] == jammed and c["turbulence"] == turb]
             ok = [c for c in cs if c["lost"] is None]
-            ax.plot([c["wind_m_s"] for c in ok], [c[key] for c in ok], style,
-                    label="jammed" if jammed else "unjammed")
+            if ok:
+                ax.plot([c["wind_m_s"] for c in ok], [c[key] for c in ok], style, label=what)
             lost = [c["wind_m_s"] for c in cs if c["lost"] is not None]
             if lost:
-                ax.plot(lost, [0.0] * len(lost), "x", color="red", label=f"lost ({'jammed' if jammed else 'unjammed'})")
+                ax.plot(lost, [0.0] * len(lost), "x", color="red" if turb == "light" else "darkorange",
+                        label=f"lost ({what})")
         if key == "max_position_error_cm":
             ax.axhline(100 * HELD_M, color="grey", lw=0.8, ls=":", label="5 cm")
-        ax.set_xlabel("mean wind (m/s), light turbulence")
+        ax.set_xlabel("mean wind (m/s)")
         ax.set_ylabel(label)
         ax.set_title(f"Station keeping in wind, last {report['hover_s'] - report['measured_from_s']:g} s")
         ax.grid(True, alpha=0.3)
