@@ -306,6 +306,21 @@ def test_the_airs_generalized_forces_are_the_wrenches_mujoco_would_apply():
         assert np.count_nonzero(want) > 0
 
 
+def test_switching_the_air_off_leaves_no_aerodynamic_force_behind():
+    """In air the aerodynamic forces are generalized forces (qfrc_applied) renewed every step; the vacuum loop
+    never writes them, so switching the air off must clear them, and a vacuum twin must hover as one built so."""
+    twin = build_twin(TwinConfig(aerodynamics=True, wind=WindConfig(mean_m_s=(3.0, 0.0, 0.0))))
+    twin.step(0.05)
+    assert np.abs(twin.data.qfrc_applied).max() > 0.1  # the wind's drag and the rotors' wake, N / N m
+    twin.set_wind(WindConfig(), aerodynamics=False)
+    assert not twin.aero.enabled and np.all(twin.data.qfrc_applied == 0.0)
+    twin.step(0.05)
+    assert np.all(twin.data.qfrc_applied == 0.0)
+    twin.set_wind(WindConfig(mean_m_s=(3.0, 0.0, 0.0)), aerodynamics=True)
+    twin.step(0.005)
+    assert np.abs(twin.data.qfrc_applied).max() > 0.1
+
+
 def test_wind_experiment_ground_effect_follows_cheeseman_bennett():
     """On the stand at hub heights 1.7 .. 12 R: the ray casts find the floor along each tilted rotor's
     axis, and the thrust factor is the curve's there (the station-keeping part is too slow for a test)."""

@@ -42,7 +42,8 @@ P_NOISE_A, P_NOISE_SIGMA, P_ARM_CD, P_T_RAY, P_RAY_PERIOD, P_T_AIR, P_AIR_PERIOD
 
 
 class AeroArrays(NamedTuple):
-    """What ``aero_step_plant`` works on (passed as a plain tuple, like ``_kernels.TwinArrays``)."""
+    """What ``aero_step_plant`` works on, every quantity by name: inside the loop ``aero_views(aero_blocks_at(table))``
+    over the blocks' memory, in Python ``aero_arrays_of(blocks)`` (the telemetry)."""
 
     d_free: int  # the vehicle's free joint: first dof
     coef: np.ndarray  # (C_SIZE,) aero.aero_coefficients(robot)
@@ -125,7 +126,7 @@ class AeroBlocks(NamedTuple):
 
     d_free: int
     floats: np.ndarray  # (F_ELEMENTS + 11 n + 6 rows,)
-    ints: np.ndarray  # (I_ELEMENTS + 2 n,) int64
+    ints: np.ndarray  # (I_ELEMENTS + 2 n + nv,) int64
     surfaces: np.ndarray  # (k, 2) int32
     wp: np.ndarray  # WindField.kernel_arrays()
     table: np.ndarray

@@ -306,7 +306,7 @@ class TwinArrays(NamedTuple):
     """What ``twin_steps`` works on that is fixed for a Twin: scalars and the arrays of its plant
     models, sensors and MjData (every owner updates its arrays in place, so the record is built
     once, when the twin binds its loop). Grouped by owner. Passed by address (``twin_tables``, and
-    ``twin_views`` inside the loop): as a tuple, numba would unbox its 53 arrays on every call (~11 us)."""
+    ``twin_views`` inside the loop): as a tuple, numba would unbox its 45 arrays on every call (~11 us)."""
 
     dt: float  # physics step, s
     m_ptr: int  # mjModel* / mjData* of the twin, as integers

@@ -1,5 +1,5 @@
 """Records of arrays handed to the compiled loops by address: numba unboxes every array of an argument
-tuple on each call (~0.15 us apiece: ~11 us for the twin's 70 fields, once per 5 ms controller tick),
+tuple on each call (~0.15 us apiece: ~11 us for the twin's 45 arrays, once per 5 ms controller tick),
 while one table of addresses costs one. ``pack`` writes a record's fields into an int64 table (one row
 per field: value or address, shape, strides in bytes) and a float64 column (float scalars); inside
 compiled code the ``*_at`` functions give each field back, an array as a view of the same memory with

@@ -172,6 +172,7 @@ class AeroPlant:
         surf = np.flatnonzero(surface_geoms(model, addr.vehicle, robot.aero.rotor_radius_m))
         self._surfaces = np.array([(g, model.geom_type[g]) for g in surf], np.int32).reshape(-1, 2)
         self.table: np.ndarray | None = None
+        self._kept: tuple = ()
 
     def reset(self, seq: np.random.SeedSequence) -> None:
         """Wind, rotor angles and speed noise from ``seq``; the ray casts run before the next step."""
@@ -235,6 +236,9 @@ class AeroPlant:
 
     def _use(self, blocks: AeroBlocks) -> None:
         """``blocks`` for the kernel (``table``) and, named, for the telemetry (``_tel``: views of them)."""
+        # the arrays the table points at stay alive with it, and the last table's one change longer (a caller
+        # that changes the wind while a compiled run still reads the old table: see Twin.set_wind)
+        self._kept_before = self._kept
         self._blocks, self._tel = blocks, aero_arrays_of(blocks)
         self.table, self._kept = aero_tables(blocks)
         self._tel.prm[P_T_AIR] = -math.inf  # a wind set or a gust added is felt from the next step on

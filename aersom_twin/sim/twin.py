@@ -296,7 +296,8 @@ class Twin:
     def set_wind(self, wind: WindConfig, *, aerodynamics: bool | None = None) -> None:
         """Change the air at run time: ``wind`` from now on (gust times are twin times), and the air
         switched on or off when ``aerodynamics`` is given (a twin built in vacuum can be put in air).
-        Not thread-safe by itself: a live twin's caller holds its control lock."""
+        Not thread-safe by itself: a live twin's caller holds its control lock (the compiled loop reads the
+        wind's arrays by address; the air keeps the replaced ones alive one change longer, no more)."""
         if not isinstance(wind, WindConfig):
             raise TypeError(f"wind must be an aero.WindConfig, got {type(wind).__name__}")
         self.aero.set_wind(wind, self.time_s)
@@ -304,7 +305,8 @@ class Twin:
             self.aero.enabled = bool(aerodynamics)
 
     def add_gust(self, gust: GustConfig) -> None:
-        """A 1 - cosine gust (``at_s`` a twin time) on top of the wind as it is (only felt in air)."""
+        """A 1 - cosine gust (``at_s`` a twin time) on top of the wind as it is (only felt in air). Like
+        ``set_wind``, under the caller's control lock on a live twin."""
         if not isinstance(gust, GustConfig):
             raise TypeError(f"gust must be an aero.GustConfig, got {type(gust).__name__}")
         self.aero.add_gust(gust)
