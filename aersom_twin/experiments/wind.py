@@ -57,6 +57,8 @@ def light_turbulence(mean_m_s: float, altitude_m: float = HOVER_Z_M) -> Turbulen
 
 
 TURBULENCE_CASES = ("light", "none")
+TURBULENCE_LABELS = {"light": "light turbulence", "none": "steady"}  # in the table and the plots
+HELD_KEYS = {"light": "held_5cm_m_s", "none": "held_5cm_steady_m_s"}  # the report's key per series
 
 
 def hover_in_wind(wind_m_s: float, jammed: bool, seed: int, robot: RobotParams = PAPER_ROBOT, *,
@@ -132,15 +134,16 @@ def run(seed: int = 0, robot: RobotParams = PAPER_ROBOT, *, winds_m_s: tuple[flo
     timing = {"hover_s": hover_s, "ramp_s": ramp_s, "measure_from_s": measure_from_s}
     cases = [hover_in_wind(w, j, seed, robot, turbulence=turb, **timing)
              for turb in TURBULENCE_CASES for j in (True, False) for w in winds_m_s]
-    held = {turb: {} for turb in TURBULENCE_CASES}
+    held = {}
     for turb in TURBULENCE_CASES:
+        held[HELD_KEYS[turb]] = {}
         for j, name in ((True, "jammed"), (False, "unjammed")):
             ok = [c["wind_m_s"] for c in cases if c["turbulence"] == turb and c["jammed"] == j and c["lost"] is None
                   and c["max_position_error_cm"] <= 100 * HELD_M]
-            held[turb][name] = max(ok) if ok else None
+            held[HELD_KEYS[turb]][name] = max(ok) if ok else None
     return {"experiment": "wind", "seed": seed, "hover_s": hover_s, "ramp_s": ramp_s,
-            "measured_from_s": measure_from_s, "cases": cases, "held_5cm_m_s": held["light"],
-            "held_5cm_steady_m_s": held["none"], "ground_effect": ground_effect(robot, hub_heights_radii)}
+            "measured_from_s": measure_from_s, "cases": cases, **held,
+            "ground_effect": ground_effect(robot, hub_heights_radii)}
 
 
 def passed(report: dict) -> bool:
@@ -153,11 +156,11 @@ def render(report: dict) -> str:
         layer = "jammed" if c["jammed"] else "unjammed"
         what = c["lost"] or (f"{c['max_position_error_cm']:.1f} cm, {c['max_attitude_error_deg']:.1f} deg, "
                              f"saturated {100 * c['saturated_fraction']:.0f} %")
-        air = "light turbulence" if c["turbulence"] == "light" else "steady"
-        rows.append((f"{c['wind_m_s']:4.1f} m/s {air}, {layer}", "-", what))
-    for key, air in (("held_5cm_m_s", "light turbulence"), ("held_5cm_steady_m_s", "steady")):
-        for name, v in report[key].items():
-            rows.append((f"largest wind held within 5 cm ({air}, {name})", "-", "none" if v is None else f"{v:g} m/s"))
+        rows.append((f"{c['wind_m_s']:4.1f} m/s {TURBULENCE_LABELS[c['turbulence']]}, {layer}", "-", what))
+    for turb in TURBULENCE_CASES:
+        for name, v in report[HELD_KEYS[turb]].items():
+            rows.append((f"largest wind held within 5 cm ({TURBULENCE_LABELS[turb]}, {name})", "-",
+                         "none" if v is None else f"{v:g} m/s"))
     for r in report["ground_effect"]:
         rows.append((f"ground effect z = {r['hub_height_radii']:g} R", f"{r['cheeseman_bennett']:.4f}",
                      f"{r['thrust_ratio']:.4f}"))
@@ -183,9 +186,9 @@ def plots(report: dict, folder: Path) -> list[Path]:
               ("saturated_fraction", "ticks with a rotor at its limit (fraction)", "wind_saturation.png"))
     for key, label, name in curves:
         fig, ax = plt.subplots(figsize=(6.0, 4.0), dpi=100)
-        for (turb, jammed), style in zip(((t, j) for t in TURBULENCE_CASES for j in (True, False)),
-                                         ("o-", "s--", "^-", "v--"), strict=True):
-            what = f"{'jammed' if jammed else 'unjammed'}, {'light turbulence' if turb == 'light' else 'steady'}"
+        styles = {("light", True): "o-", ("light", False): "s--", ("none", True): "^-", ("none", False): "v--"}
+        for (turb, jammed), style in styles.items():
+            what = f"{'jammed' if jammed else 'unjammed'}, {TURBULENCE_LABELS[turb]}"
             cs = [c for c in report["cases"] if c["jammed"] == jammed and c["turbulence"] == turb]
             ok = [c for c in cs if c["lost"] is None]
             if ok:
