@@ -154,10 +154,48 @@ def test_compiled_evaluation_matches_sparse_basis():
     np.testing.assert_allclose(dist, np.concatenate([p[2] for p in parts]), atol=1e-12)
 
 
+def _unband(abT: np.ndarray, bw: int) -> np.ndarray:
+    """The symmetric matrix of ``banded_cholesky_solve``'s storage abT[J, bw + I - J] = A[I, J]."""
+    n = abT.shape[0]
+    full = np.zeros((n, n))
+    for J in range(n):
+        for I in range(max(0, J - bw), J + 1):
+            full[I, J] = full[J, I] = abT[J, bw + I - J]
+    return full
+
+
+def _thin_plate_dense(nu: int, nv: int) -> np.ndarray:
+    """R with P^T R P = sum of the squared second differences uu, 2 uv, vv of the row-major net,
+    from the difference operators themselves."""
+    def diff(n, order):
+        return np.diff(np.eye(n), n=order, axis=0)
+
+    Duu = np.kron(diff(nu, 2), np.eye(nv))
+    Dvv = np.kron(np.eye(nu), diff(nv, 2))
+    Duv = np.kron(diff(nu, 1), diff(nv, 1))
+    return Duu.T @ Duu + Dvv.T @ Dvv + 2.0 * Duv.T @ Duv
+
+
+@pytest.mark.parametrize("nu, nv, p, q", [(7, 6, 3, 2), (2, 5, 1, 3), (4, 2, 3, 1), (3, 3, 2, 2)])
+def test_thin_plate_energy_in_band_form(nu, nv, p, q):
+    """The banded thin-plate matrix is the energy of the net's second differences: P^T R P equals
+    the sum of squared uu, 2 uv and vv differences of a random net, and R has the band's shape."""
+    from aersom_twin.perception._fit import _thin_plate_banded
+    from aersom_twin.perception._kernels import band_width
+
+    bw = band_width(p, q, nu, nv)
+    R = _unband(_thin_plate_banded(nu, nv, bw), bw)
+    np.testing.assert_array_equal(R, _thin_plate_dense(nu, nv))
+    P = np.random.default_rng(3).normal(size=(nu, nv))
+    energy = (np.diff(P, 2, axis=0) ** 2).sum() + (np.diff(P, 2, axis=1) ** 2).sum() \
+        + 2.0 * (np.diff(np.diff(P, 1, axis=0), 1, axis=1) ** 2).sum()
+    assert P.ravel() @ R @ P.ravel() == pytest.approx(energy, rel=1e-12)
+
+
 def test_banded_normal_equations_match_dense_least_squares():
     """The fit's compiled normal equations and banded Cholesky solve give the dense least-squares
     solution of |A P - X|^2 + lambda P^T R P; an unpinned control point is reported, not solved."""
-    from aersom_twin.perception._fit import _banded_upper, _normal_equations, _thin_plate
+    from aersom_twin.perception._fit import _normal_equations, _thin_plate_banded
     from aersom_twin.perception._kernels import band_width, banded_cholesky_solve
 
     nu, nv, p, q = 7, 6, 3, 2
@@ -167,19 +205,15 @@ def test_banded_normal_equations_match_dense_least_squares():
     X = rng.normal(size=(400, 3))
     keep = rng.uniform(size=400) > 0.1
     A = s.basis_matrices(uv[keep, 0], uv[keep, 1])[0].toarray()
-    R = _thin_plate(nu, nv)
+    R = _thin_plate_dense(nu, nv)
     bw = band_width(p, q, nu, nv)
     AtA, AtX = _normal_equations(s.knots_u, s.knots_v, p, q, nu, nv, uv, X, keep)
-    full = np.zeros((nu * nv, nu * nv))
-    for J in range(nu * nv):
-        for I in range(max(0, J - bw), J + 1):
-            full[I, J] = full[J, I] = AtA[J, bw + I - J]
-    np.testing.assert_allclose(full, A.T @ A, atol=1e-12)
+    np.testing.assert_allclose(_unband(AtA, bw), A.T @ A, atol=1e-12)
     np.testing.assert_allclose(AtX, A.T @ X[keep], atol=1e-12)
     lam = 1e-3
-    P, info = banded_cholesky_solve(AtA + lam * _banded_upper(R, bw), AtX)
+    P, info = banded_cholesky_solve(AtA + lam * _thin_plate_banded(nu, nv, bw), AtX)
     assert info == 0
-    np.testing.assert_allclose(P, np.linalg.solve(A.T @ A + lam * R.toarray(), A.T @ X[keep]), atol=1e-9)
+    np.testing.assert_allclose(P, np.linalg.solve(A.T @ A + lam * R, A.T @ X[keep]), atol=1e-9)
     # without data near u = 0 and without smoothing, the first control points are free
     AtA0, AtX0 = _normal_equations(s.knots_u, s.knots_v, p, q, nu, nv, uv, X, uv[:, 0] > 0.5)
     assert banded_cholesky_solve(AtA0, AtX0)[1] > 0

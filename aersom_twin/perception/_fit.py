@@ -17,8 +17,8 @@ Method
    of the control net (second differences uu, 2 uv, vv). lambda = ``smoothing`` x the mean
    diagonal of A^T A, so the regulariser is light where there is data and fills holes smoothly
    where there is none (against overfitting, as the paper asks). The normal equations are
-   banded (control points in row-major order) and symmetric positive definite: summed point by
-   point in a compiled loop, solved by a banded Cholesky factorisation.
+   banded (control points in row-major order) and symmetric positive definite: summed knot cell
+   by knot cell in a compiled loop, solved by a banded Cholesky factorisation.
 4. Parameter correction: each point's (u, v) is moved to its foot point on the fitted surface
    (Gauss-Newton) and the net refitted, ``correction_iterations`` times.
    Points farther than ``trim_sigma`` robust sigmas from the surface are trimmed from the
@@ -35,7 +35,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 from scipy import ndimage
 
 from aersom_twin.perception._bspline import clamped_uniform_knots
@@ -127,36 +126,45 @@ def _choose_net(n_points: int, extent: tuple[float, float], cfg: FitConfig) -> t
     return int(np.clip(round(nu), lo_u, cap)), int(np.clip(round(nv), lo_v, cap))
 
 
-def _thin_plate(nu: int, nv: int):
-    """Sparse matrix R with P^T R P = sum of squared second differences (uu, 2 uv, vv) of the net."""
-    def d2(n):
-        return sp.diags([np.ones(n - 2), -2.0 * np.ones(n - 2), np.ones(n - 2)], [0, 1, 2], shape=(n - 2, n))
-
-    def d1(n):
-        return sp.diags([-np.ones(n - 1), np.ones(n - 1)], [0, 1], shape=(n - 1, n))
-
-    Iu, Iv = sp.identity(nu), sp.identity(nv)
-    Duu = sp.kron(d2(nu), Iv) if nu > 2 else None
-    Dvv = sp.kron(Iu, d2(nv)) if nv > 2 else None
-    Duv = sp.kron(d1(nu), d1(nv))
-    R = 2.0 * (Duv.T @ Duv)
-    if Duu is not None:
-        R = R + Duu.T @ Duu
-    if Dvv is not None:
-        R = R + Dvv.T @ Dvv
-    return R.tocsc()
+def _second_difference_gram(n: int) -> np.ndarray:
+    """D^T D (n, n) of the second difference operator D ((n - 2, n), rows [1, -2, 1]); zero for n <= 2."""
+    G = np.zeros((n, n))
+    for r in range(n - 2):
+        d = np.array([1.0, -2.0, 1.0])
+        G[r:r + 3, r:r + 3] += np.outer(d, d)
+    return G
 
 
-def _banded_upper(R, bw: int) -> np.ndarray:
-    """A symmetric sparse matrix (n, n) in the upper banded form abT (n, bw + 1) of
-    ``_kernels.banded_cholesky_solve``: abT[J, bw + I - J] = R[I, J] for J - bw <= I <= J."""
-    C = R.tocoo()
-    C.sum_duplicates()
-    up = C.row <= C.col
-    if np.any(C.col[up] - C.row[up] > bw):
-        raise ValueError("matrix wider than its band")
-    abT = np.zeros((R.shape[0], bw + 1))
-    abT[C.col[up], bw + C.row[up] - C.col[up]] = C.data[up]
+def _first_difference_gram(n: int) -> np.ndarray:
+    """D^T D (n, n) of the first difference operator D ((n - 1, n), rows [-1, 1])."""
+    return np.diag(np.r_[1.0, 2.0 * np.ones(n - 2), 1.0]) - np.eye(n, k=1) - np.eye(n, k=-1)
+
+
+def _thin_plate_banded(nu: int, nv: int, bw: int) -> np.ndarray:
+    """The thin-plate energy's matrix R (P^T R P = sum of squared second differences uu, 2 uv, vv of
+    the row-major net) in ``_kernels.banded_cholesky_solve``'s storage abT (nu nv, bw + 1).
+    R = G2u (x) I + I (x) G2v + 2 G1u (x) G1v (Kronecker products of the 1-D difference Grams):
+    it couples (i, j) to (i + di, j + dj) for di <= 2, |dj| <= 2 only, so it is written offset by
+    offset without forming the (nu nv)^2 matrix."""
+    G2u, G2v = _second_difference_gram(nu), _second_difference_gram(nv)
+    G1u, G1v = _first_difference_gram(nu), _first_difference_gram(nv)
+    abT = np.zeros((nu * nv, bw + 1))
+    i, j = np.meshgrid(np.arange(nu), np.arange(nv), indexing="ij")
+    i, j = i.ravel(), j.ravel()
+    for di in range(3):
+        for dj in range(-2, 3):
+            if di == 0 and dj < 0:  # the lower triangle: the same entries seen from the other side
+                continue
+            i2, j2 = i + di, j + dj
+            ok = (i2 < nu) & (j2 >= 0) & (j2 < nv)
+            a, b, a2, b2 = i[ok], j[ok], i2[ok], j2[ok]
+            value = G2u[a, a2] * (dj == 0) + (di == 0) * G2v[b, b2] + 2.0 * G1u[a, a2] * G1v[b, b2]
+            if not np.any(value):
+                continue
+            off = di * nv + dj
+            if off > bw:
+                raise ValueError("matrix wider than its band")
+            abT[a2 * nv + b2, bw - off] = value
     return abT
 
 
@@ -247,7 +255,7 @@ def fit_surface(
     ones = np.ones((nu, nv))
 
     bw = band_width(p, q, nu, nv)
-    R_band = _banded_upper(_thin_plate(nu, nv), bw)
+    R_band = _thin_plate_banded(nu, nv, bw)
 
     def solve(uv_: np.ndarray, keep: np.ndarray | None = None) -> NurbsSurface:
         AtA, AtX = _normal_equations(ku, kv, p, q, nu, nv, uv_, X, keep)

@@ -11,16 +11,30 @@ import numpy as np
 from numba import njit
 
 _JIT = dict(cache=True, error_model="numpy")  # IEEE division (inf/nan), as numpy arrays give
+# Per-point helpers inlined into their loops: a call passing arrays costs numba a reference count
+# update per array, which took half of a foot-point pass (60 -> 34 ms on 100k points).
+_INLINE = dict(_JIT, inline="always")
 
 
-@njit(**_JIT)
+@njit(**_INLINE)
 def _span(knots, p, n_ctrl, u):
-    """Knot span i (p <= i <= n_ctrl - 1) with knots[i] <= u < knots[i+1] (``find_span``)."""
-    s = np.searchsorted(knots, u, side="right") - 1
-    return min(max(s, p), n_ctrl - 1)
+    """Knot span i (p <= i <= n_ctrl - 1): the last with knots[i] <= u, clipped (``find_span``; NaN
+    gives the last span, as ``np.searchsorted`` does). Guessed as if the inner knots were uniform,
+    then walked to the right one: exact for any knots, at once for the fit's uniform ones (a
+    binary search's mispredicted branches cost ~40 ns a point)."""
+    if not u == u:
+        return n_ctrl - 1
+    lo, hi = knots[p], knots[n_ctrl]
+    f = (u - lo) / (hi - lo) * (n_ctrl - p) if hi > lo else 0.0
+    s = p if f < 0.0 else (n_ctrl - 1 if f >= n_ctrl - p else p + int(f))
+    while s < n_ctrl - 1 and knots[s + 1] <= u:
+        s += 1
+    while s > p and knots[s] > u:
+        s -= 1
+    return s
 
 
-@njit(**_JIT)
+@njit(**_INLINE)
 def _basis(knots, p, span, u, N, dN, left, right, lower, derivative):
     """The p+1 non-zero basis values at u into N (p+1,), their derivatives into dN when
     ``derivative``; left, right (p+1,) and lower (p,) are scratch."""
@@ -67,12 +81,16 @@ def gram_banded(ku, kv, p, q, nu, nv, bw, uv, X, keep):
     """A^T A of the tensor-product basis matrix A over the points m with ``keep[m]``, in upper
     banded form abT (nu nv, bw + 1), abT[J, bw + I - J] = (A^T A)[I, J] for J - bw <= I <= J, and
     A^T X (nu nv, 3); control point (i, j) is unknown i nv + j. uv (M, 2), X (M, 3), keep (M,) bool.
-    Returned as its transpose abT (bw + 1 columns, ``banded_cholesky_solve``'s storage): a column's
-    entries lie together in memory, where one point's products land."""
+    Returned as its transpose abT (bw + 1 columns, ``banded_cholesky_solve``'s storage).
+
+    Points of one knot cell (span pair) share their (p+1)(q+1) unknowns: each point's products are
+    summed into its cell's dense upper triangle (contiguous, cache-resident), and the cells are
+    added into the band once at the end (half the time of scattering every point into the band)."""
     n = nu * nv
     k = (p + 1) * (q + 1)
-    abT = np.zeros((n, bw + 1))
-    AtX = np.zeros((n, 3))
+    cu, cv = nu - p, nv - q  # knot cells: spans p..nu-1 by q..nv-1
+    cell_tt = np.zeros((cu * cv, k * (k + 1) // 2))  # per cell: sum t_i t_j, i <= j, column by column
+    cell_tx = np.zeros((cu * cv, k, 3))  # per cell: sum t_j x
     Nu = np.empty(p + 1)
     Nv = np.empty(q + 1)
     dummy_u = np.empty(p + 1)
@@ -80,7 +98,6 @@ def gram_banded(ku, kv, p, q, nu, nv, bw, uv, X, keep):
     lu_, ru_, wu_ = np.empty(p + 1), np.empty(p + 1), np.empty(max(p, 1))
     lv_, rv_, wv_ = np.empty(q + 1), np.empty(q + 1), np.empty(max(q, 1))
     t = np.empty(k)
-    idx = np.empty(k, dtype=np.int64)
     for m in range(uv.shape[0]):
         if not keep[m]:
             continue
@@ -89,21 +106,44 @@ def gram_banded(ku, kv, p, q, nu, nv, bw, uv, X, keep):
         sv = _span(kv, q, nv, v)
         _basis(ku, p, su, u, Nu, dummy_u, lu_, ru_, wu_, False)
         _basis(kv, q, sv, v, Nv, dummy_v, lv_, rv_, wv_, False)
-        base = (su - p) * nv + (sv - q)
         for a in range(p + 1):
             for b in range(q + 1):
                 t[a * (q + 1) + b] = Nu[a] * Nv[b]
-                idx[a * (q + 1) + b] = base + a * nv + b
-        x0, x1, x2 = X[m, 0], X[m, 1], X[m, 2]
-        # idx increases with the local index, so column J = idx[j] >= row I = idx[i] for j >= i
+        c = (su - p) * cv + (sv - q)
+        tt = cell_tt[c]
+        o = 0
         for j in range(k):
             tj = t[j]
-            J = idx[j]
             for i in range(j + 1):
-                abT[J, bw + idx[i] - J] += t[i] * tj
-            AtX[J, 0] += tj * x0
-            AtX[J, 1] += tj * x1
-            AtX[J, 2] += tj * x2
+                tt[o + i] += t[i] * tj
+            o += j + 1
+        x0, x1, x2 = X[m, 0], X[m, 1], X[m, 2]
+        tx = cell_tx[c]
+        for j in range(k):
+            tx[j, 0] += t[j] * x0
+            tx[j, 1] += t[j] * x1
+            tx[j, 2] += t[j] * x2
+    abT = np.zeros((n, bw + 1))
+    AtX = np.zeros((n, 3))
+    idx = np.empty(k, dtype=np.int64)
+    for ci in range(cu):
+        for cj in range(cv):
+            c = ci * cv + cj
+            base = ci * nv + cj
+            for a in range(p + 1):
+                for b in range(q + 1):
+                    idx[a * (q + 1) + b] = base + a * nv + b
+            # idx increases with the local index, so column J = idx[j] >= row I = idx[i] for j >= i
+            tt = cell_tt[c]
+            o = 0
+            for j in range(k):
+                J = idx[j]
+                for i in range(j + 1):
+                    abT[J, bw + idx[i] - J] += tt[o + i]
+                o += j + 1
+                AtX[J, 0] += cell_tx[c, j, 0]
+                AtX[J, 1] += cell_tx[c, j, 1]
+                AtX[J, 2] += cell_tx[c, j, 2]
     return abT, AtX
 
 
@@ -140,7 +180,7 @@ def homogeneous_sums(ku, kv, p, q, Pw, u, v, derivative):
     return Aw, Au, Av
 
 
-@njit(**_JIT)
+@njit(**_INLINE)
 def _point_derivatives(ku, kv, p, q, Pw, u, v, Nu, dNu, Nv, dNv, lu_, ru_, wu_, lv_, rv_, wv_, acc, out):
     """S, S_u, S_v at one (u, v) into out[0], out[1], out[2] (3,) each (quotient rule on the
     homogeneous sums); acc (3, 4) scratch."""
@@ -198,7 +238,7 @@ def foot_points(ku, kv, p, q, Pw, X, uv, iterations, dist):
         dist[m] = _normal_distance(d, r0, r1, r2)
 
 
-@njit(**_JIT)
+@njit(**_INLINE)
 def _normal_distance(d, r0, r1, r2):
     """|r . n| with n the unit normal S_u x S_v of d[1], d[2] (3,)."""
     n0 = d[1, 1] * d[2, 2] - d[1, 2] * d[2, 1]
