@@ -109,6 +109,11 @@ class ManipulatorParams:
         return self.servo_stall_torque_Nm * self.gear_ratio
 
 
+# Eq.IKArm.4: chamber i at 120 deg steps from +y_S0
+_CHAMBER_ANGLES_RAD: tuple[float, float, float] = tuple(  # type: ignore[assignment]
+    2.0 * math.pi / 3.0 * i + math.pi / 2.0 for i in range(3))
+
+
 @dataclass(frozen=True, kw_only=True)
 class SoftArmParams:
     """The pneumatic soft arm (Soft Structure, Eq.ForwardKin.2-7, Eq.IKArm.1-4)."""
@@ -145,7 +150,7 @@ class SoftArmParams:
     @property
     def chamber_angles_rad(self) -> tuple[float, float, float]:
         """Angle of chamber i in the x-y plane of S0 (Eq.IKArm.4: chamber 1 on +y_S0)."""
-        return tuple(2.0 * math.pi / 3.0 * i + math.pi / 2.0 for i in range(3))  # type: ignore[return-value]
+        return _CHAMBER_ANGLES_RAD  # the same for every arm: computed once (the IK reads it per mocap sample)
 
 
 @dataclass(frozen=True, kw_only=True)

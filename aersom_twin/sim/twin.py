@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -33,6 +34,7 @@ from aersom_twin.interfaces import (
 )
 from aersom_twin.params import GRAVITY_M_S2
 from aersom_twin.sim import _kernels as _k
+from aersom_twin.sim._snapshot import QUAT_TO_MATRIX, Gather
 from aersom_twin.sim.addresses import ModelAddresses
 from aersom_twin.sim.aero_plant import AeroPlant
 from aersom_twin.sim.config import SimulationError, TwinConfig
@@ -59,6 +61,27 @@ def _quat_mat(q: np.ndarray) -> np.ndarray:
     R = np.empty((3, 3))
     _k.quat_to_matrix(w, x, y, z, R)
     return R
+
+
+class _StateSlices(NamedTuple):
+    """Where each ``TwinState`` array lies in the buffer of the twin's state ``Gather`` (R_* row-major 3 x 3)."""
+
+    p_IB: slice
+    R_IB: slice
+    v_IB: slice
+    omega_B: slice
+    rotor_speed: slice
+    eta: int
+    eta_rate: int
+    chamber_length: slice
+    chamber_pressure: slice
+    p_IS1: slice
+    R_IS1: slice
+    p_IE: slice
+    R_IE: slice
+    external_wrench: slice
+    grip: tuple[int, int] | None
+    spindle: int | None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -136,6 +159,7 @@ class Twin:
         # by address (see _kernels.TwinArrays): the record keeps its arrays alive as long as the tables
         self._record = self._bind_kernel()
         self._table, self._floats, _ = _k.twin_tables(self._record)
+        self._state_gather, self._state_at = self._bind_state()
         self.reset(0)
         self._run_kernel(0, False, d.time)  # load (or compile) the loop now, not in the first step
 
@@ -185,6 +209,35 @@ class Twin:
             ring_R=mc.ring_R, ring_tip=mc.ring_tip, mc_noise=mc.noise, mc_tip_noise=mc.tip_noise, mc_tmp=mc.tmp,
             pr_i=pr.pr_i, pr_f=pr.pr_f, pr_noise=pr.noise,
         )
+
+    def _bind_state(self) -> tuple[Gather, _StateSlices]:
+        """What ``state()`` copies, as one gather of the twin's arrays (fixed for its lifetime)."""
+        g, a, d = Gather(), self.addr, self.data
+        qpos, qvel, q, v = self._qpos, self._qvel, a.q_free, a.d_free
+
+        def one(array: np.ndarray, i: int) -> int:
+            return g.add(array, i, 1).start
+
+        def site(i: int) -> tuple[slice, slice]:
+            return g.add(self._site_xpos, 3 * i, 3), g.add(self._site_xmat, 9 * i, 9)
+
+        if self.soft:
+            idx = np.arange(self.model.ntendon)[a.ten_chamber]
+            pieces = [g.add(d.ten_length, int(i), 1) for i in idx]
+            lengths = slice(pieces[0].start, pieces[-1].stop)
+        else:
+            self._rigid_lengths = np.full(3, self.robot.soft_arm.length_m)
+            lengths = g.add(self._rigid_lengths, 0, 3)
+        p_IB, R_IB = g.add(qpos, q, 3), g.add(qpos, q + 3, 4, QUAT_TO_MATRIX)
+        v_IB, omega_B = g.add(qvel, v, 3), g.add(qvel, v + 3, 3)
+        rotor, eta, eta_rate = g.add(self._omega, 0, 6), one(qpos, a.q_rot), one(qvel, a.d_rot)
+        pressure = g.add(self.pneu.p_chamber_kpa, 0, 3)
+        (p_IS1, R_IS1), (p_IE, R_IE) = site(a.site_tip), site(a.site_ee)
+        wrench = g.add(self.disturbances.ext_wrench_B, 0, 6)
+        grip = (one(qpos, a.q_grip_left), one(qpos, a.q_grip_right)) if a.q_grip_left is not None else None
+        spindle = one(qpos, a.q_spindle) if a.q_spindle is not None else None
+        return g, _StateSlices(p_IB, R_IB, v_IB, omega_B, rotor, eta, eta_rate, lengths, pressure, p_IS1, R_IS1,
+                               p_IE, R_IE, wrench, grip, spindle)
 
     def reset(
         self,
@@ -548,30 +601,33 @@ class Twin:
         )
 
     def state(self) -> TwinState:
-        d, a = self.data, self.addr
-        qpos, sx, sm = self._qpos, self._site_xpos, self._site_xmat
-        lengths = self.chamber_lengths_m()
+        """Ground truth now; its arrays are views of one new buffer (``_bind_state``'s gather)."""
+        d, a, at = self.data, self.addr, self._state_at
+        buf, quaternion_ok = self._state_gather.take()
+        q = a.q_free
+        R_IB = buf[at.R_IB].reshape(3, 3) if quaternion_ok else _quat_mat(self._qpos[q + 3:q + 7])  # (raises)
+        lengths = buf[at.chamber_length]
         arc = arc_from_lengths(lengths, self.robot.soft_arm)  # Eq.ForwardKin.2-4 on the tendon lengths
-        tip, ee = a.site_tip, a.site_ee
+        item = buf.item
         return frozen_new(
             TwinState,
             t_s=float(d.time),
-            vehicle=self.vehicle_pose(),
-            rotor_speed_rad_s=self.omega.copy(),
-            eta_rad=float(qpos[a.q_rot]),
-            eta_rate_rad_s=float(self._qvel[a.d_rot]),
+            vehicle=frozen_new(VehiclePose, p_IB=buf[at.p_IB], R_IB=R_IB, v_IB=buf[at.v_IB], omega_B=buf[at.omega_B]),
+            rotor_speed_rad_s=buf[at.rotor_speed],
+            eta_rad=item(at.eta),
+            eta_rate_rad_s=item(at.eta_rate),
             chamber_length_m=lengths,
-            chamber_pressure_kpa=self.pneu.p_chamber_kpa.copy(),
+            chamber_pressure_kpa=buf[at.chamber_pressure],
             arc=(arc.curvature_1_m, arc.phi_rad, arc.theta_rad, arc.length_m),
-            p_IS1=sx[tip].copy(),
-            R_IS1=sm[tip].reshape(3, 3).copy(),
-            p_IE=sx[ee].copy(),
-            R_IE=sm[ee].reshape(3, 3).copy(),
+            p_IS1=buf[at.p_IS1],
+            R_IS1=buf[at.R_IS1].reshape(3, 3),
+            p_IE=buf[at.p_IE],
+            R_IE=buf[at.R_IE].reshape(3, 3),
             contact_force_I_n=ee_contact_force_I(self.model, d, a.ee_bodies) if d.ncon else np.zeros(3),
-            external_wrench_B=self.disturbances.ext_wrench_B.copy(),
+            external_wrench_B=buf[at.external_wrench],
             jammed=bool(self.layer.jammed) if self.layer is not None else False,
-            gripper_opening_m=float(qpos[a.q_grip_left] + qpos[a.q_grip_right]) if a.q_grip_left is not None else 0.0,
-            spindle_angle_rad=float(qpos[a.q_spindle]) if a.q_spindle is not None else 0.0,
+            gripper_opening_m=item(at.grip[0]) + item(at.grip[1]) if at.grip is not None else 0.0,
+            spindle_angle_rad=item(at.spindle) if at.spindle is not None else 0.0,
             on_stand=self.on_stand,
         )
 
