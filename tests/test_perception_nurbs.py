@@ -251,3 +251,30 @@ def test_control_net_larger_than_cloud():
     X = np.random.default_rng(0).uniform(size=(100, 3)) * [1, 1, 0.01]
     with pytest.raises(CloudError, match="fewer than the 400 control points"):
         fit_surface(X, FitConfig(control_net=(20, 20)))
+
+
+def test_the_compiled_knot_span_is_find_spans_for_any_knots():
+    """The loops' span (guessed as for uniform knots, then walked) is ``find_span``'s for uniform,
+    non-uniform and repeated inner knots, at the knots themselves, the ends, outside [0, 1] and NaN."""
+    from numba import njit
+
+    from aersom_twin.perception._bspline import clamped_uniform_knots, find_span
+    from aersom_twin.perception._kernels import _span
+
+    @njit
+    def spans(knots, p, n, u):
+        out = np.empty(u.shape[0], np.int64)
+        for m in range(u.shape[0]):
+            out[m] = _span(knots, p, n, u[m])
+        return out
+
+    rng = np.random.default_rng(4)
+    cases = [(clamped_uniform_knots(n, p), p, n) for n, p in ((4, 3), (9, 3), (40, 3), (5, 1), (7, 2))]
+    for n, p in ((12, 3), (8, 2), (6, 1)):
+        inner = np.sort(rng.uniform(0.0, 1.0, n - p - 1) ** 3)  # crowded near 0
+        inner[len(inner) // 2] = inner[len(inner) // 2 - 1]  # a repeated knot
+        cases.append((np.concatenate([np.zeros(p + 1), inner, np.ones(p + 1)]), p, n))
+    for knots, p, n in cases:
+        u = np.concatenate([rng.uniform(0.0, 1.0, 500), knots, [0.0, 1.0, -0.5, 1.5, np.nextafter(1.0, 0.0)],
+                            [np.nan, np.inf, -np.inf]])
+        np.testing.assert_array_equal(spans(knots, p, n, u), find_span(knots, p, n, u), err_msg=f"{knots}")
