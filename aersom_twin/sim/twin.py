@@ -153,7 +153,7 @@ class Twin:
         self._omega = np.zeros(6)  # the motors' state (the compiled loop holds it)
         self._wcmd_src = None
         self._wcmd = np.zeros(6)
-        self._body_names: list[tuple[str, int]] | None = None
+        self._body_names: list[str] | None = None
         self._sensors_key: tuple | None = None  # sensors(): one reading per state (see there)
         self._sensors_last: Sensors | None = None
         # by address (see _kernels.TwinArrays): the record keeps its arrays alive as long as the tables
@@ -658,12 +658,11 @@ class Twin:
 
     def body_poses(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """Every named body's pose in I: name -> (p (3,), quat wxyz (4,))."""
-        names = self._body_names
-        if names is None:
+        if self._body_names is None:
             m = self.model
-            names = self._body_names = [(m.body(b).name, b) for b in range(1, m.nbody)]
-        xpos, xquat = self._xpos, self._xquat
-        return {name: (xpos[b].copy(), xquat[b].copy()) for name, b in names}
+            self._body_names = [m.body(b).name for b in range(1, m.nbody)]
+        rows = slice(1, None)  # every body but the world, in id order: one copy of each table, its rows viewed
+        return dict(zip(self._body_names, zip(self._xpos[rows].copy(), self._xquat[rows].copy())))
 
     def body_meshes(self) -> dict:
         """Triangle meshes of every body's visible geoms in the body frame (see sim/meshes.py)."""
