@@ -503,3 +503,23 @@ def test_bad_reset_and_rotor_inputs_are_refused_and_lose_nothing():
         assert tw.command is held  # the held command is kept
     tw.step(0.1)  # and it runs on
     assert tw.time_s > t0 and tw.warnings() == {}
+
+
+@pytest.mark.parametrize("corrupt", ["qvel", "qpos"])
+def test_a_state_mujoco_resets_is_an_error_not_a_silent_restart(corrupt):
+    """MuJoCo resets its data (time 0, the model's default pose) when a step meets a huge or NaN qpos /
+    qvel: the twin reports that as an instability naming the quantity and the last good time, instead
+    of flying on from the reset state."""
+    from aersom_twin.sim import SimulationError
+
+    twin = Twin(TwinConfig(p_IB0_m=(0.0, 0.0, 5.0)))
+    twin.set_command(rotor_speed_cmd_rad_s=twin.hover_rotor_speeds())
+    twin.step(0.1)
+    a = twin.addr
+    if corrupt == "qvel":
+        twin.data.qvel[a.d_free] = 1e12
+    else:
+        twin.data.qpos[a.q_free] = np.nan
+    with pytest.raises(SimulationError, match=rf"after t = 0\.1000 s \(bad {corrupt}: NaN, Inf or beyond 1e10; "
+                                              "MuJoCo reset its state"):
+        twin.step(0.01)

@@ -149,7 +149,11 @@ class Twin:
         self._qpos, self._qvel = d.qpos, d.qvel
         self._site_xpos, self._site_xmat = d.site_xpos, d.site_xmat
         self._xpos, self._xquat = d.xpos, d.xquat
-        self._warn_badqacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]
+        # MuJoCo's checks of each step: on a bad qpos / qvel / qacc it warns and resets the data (time 0, qpos0)
+        self._warn_bad = tuple((name, d.warning[w]) for name, w in (
+            ("qpos", mujoco.mjtWarning.mjWARN_BADQPOS), ("qvel", mujoco.mjtWarning.mjWARN_BADQVEL),
+            ("qacc", mujoco.mjtWarning.mjWARN_BADQACC)))
+        self._t_run_start = 0.0
         self._omega = np.zeros(6)  # the motors' state (the compiled loop holds it)
         self._wcmd_src = None
         self._wcmd = np.zeros(6)
@@ -508,6 +512,7 @@ class Twin:
         if self._ctrl_cmd != (cmd.gripper_opening_m, cmd.spindle_speed_rad_s):  # the loops renew the Command at 200 Hz
             self._apply_tool_controls(cmd)
         n_max = self.contacts.steps(self._qpos, self._qvel, n_max)
+        self._t_run_start = t
         done = 0
         skip_pneu = False
         while True:
@@ -543,11 +548,15 @@ class Twin:
         )
 
     def _check(self) -> None:
-        d = self.data
-        bad = int(self._warn_badqacc.number)
-        if bad > self._warn0 or not math.isfinite(float(self._qpos.sum())):  # the method: no np.sum dispatch
+        (_, wp), (_, wv), (_, wa) = self._warn_bad
+        bad = wp.number + wv.number + wa.number
+        if bad > self._warn0:
             self._warn0 = bad
-            raise SimulationError(f"MuJoCo instability at t = {d.time:.4f} s (bad qacc / NaN)")
+            kinds = ", ".join(f"bad {name}" for name, w in self._warn_bad if w.number)
+            raise SimulationError(f"MuJoCo instability after t = {self._t_run_start:.4f} s ({kinds}: NaN, Inf or "
+                                  "beyond 1e10; MuJoCo reset its state, so the run cannot go on)")
+        if not math.isfinite(float(self._qpos.sum())):  # the method: no np.sum dispatch
+            raise SimulationError(f"MuJoCo instability at t = {self.data.time:.4f} s (NaN in the state)")
 
     def warnings(self) -> dict[str, int]:
         """MuJoCo warning counters since reset (name -> count), only the non-zero ones."""
