@@ -119,29 +119,48 @@ def contact_cost(mission: str = "blade_contact.yaml") -> dict:
             "ratio": c / f}
 
 
-def sweep_scaling(workers=(1, 2), runs: int = 4) -> dict:
+def sweep_scaling(workers=(1, 2), runs: int = 4, more_runs: int = 12) -> dict:
     """Wall time of a ``run_sweep`` of ``runs`` hover_smoke seeds (pool start, journal, parquet and
     summary included, as the CLI runs it) with each worker count; ``exponent`` of wall against
-    workers (-1: ideal), ``efficiency`` T(1) / (w T(w)) at the largest count."""
+    workers (-1: ideal), ``efficiency`` T(1) / (w T(w)) at the largest count. Each count also runs
+    ``more_runs`` seeds, which splits its wall time into a fixed part (``fixed_s``: the pool's workers
+    forked and loaded, journal, summary) and a cost per run (``per_run_s``, the slope between the two
+    sweeps): ``per_run_efficiency`` per_run(1) / (w per_run(w)) is how runs scale once the pool is up.
+    A sweep of w seeds per count comes first (``first_sweep_s``: imports, caches and the fork server
+    that a process starts once, which the CLI's one sweep per process pays)."""
     from aersom_twin.recording.replay import MISSIONS_DIR
     from aersom_twin.sweep import load_sweep, run_sweep
 
-    walls = {}
+    walls: dict[int, dict[int, float]] = {}
     with tempfile.TemporaryDirectory(prefix="aersom-bench-") as d:
-        spec_path = Path(d) / "bench.yaml"
-        spec_path.write_text(f"sweep: bench\nmission: {MISSIONS_DIR / 'hover_smoke.yaml'}\n"
-                             f"seeds: {{start: 0, count: {runs}}}\n")
-        spec = load_sweep(spec_path)
+        def sweep_of(n: int):
+            spec_path = Path(d) / f"bench{n}.yaml"
+            spec_path.write_text(f"sweep: bench\nmission: {MISSIONS_DIR / 'hover_smoke.yaml'}\n"
+                                 f"seeds: {{start: 0, count: {n}}}\n")
+            return load_sweep(spec_path)
+
+        first = {}  # imports, caches and the pool's fork server (started once per process): only in first_sweep_s
         for w in workers:
-            res = run_sweep(spec, Path(d) / f"out{w}", workers=w, progress=None)
-            if not all(r.status == "completed" for r in res.rows):
-                raise RuntimeError(f"sweep with {w} workers: not every run completed")
-            walls[w] = res.wall_time_s
-    w_max = max(workers)
-    return {"mission": "missions/hover_smoke.yaml", "runs": runs, "cpu_count": os.cpu_count(),
-            "wall_s": {str(w): t for w, t in walls.items()},
-            "exponent": loglog_exponent(list(walls), list(walls.values())),
-            "efficiency": walls[min(workers)] * min(workers) / (w_max * walls[w_max])}
+            first[w] = run_sweep(sweep_of(w), Path(d) / f"warm-up{w}", workers=w, progress=None).wall_time_s
+        for n in (runs, more_runs):
+            spec = sweep_of(n)
+            for w in workers:
+                res = run_sweep(spec, Path(d) / f"out{w}_{n}", workers=w, progress=None)
+                if not all(r.status == "completed" for r in res.rows):
+                    raise RuntimeError(f"sweep with {w} workers: not every run completed")
+                walls.setdefault(w, {})[n] = res.wall_time_s
+    w_min, w_max = min(workers), max(workers)
+    short = {w: t[runs] for w, t in walls.items()}
+    per_run = {w: (t[more_runs] - t[runs]) / (more_runs - runs) for w, t in walls.items()}
+    return {"mission": "missions/hover_smoke.yaml", "runs": runs, "more_runs": more_runs, "cpu_count": os.cpu_count(),
+            "wall_s": {str(w): t for w, t in short.items()},
+            "wall_more_runs_s": {str(w): t[more_runs] for w, t in walls.items()},
+            "per_run_s": {str(w): t for w, t in per_run.items()},
+            "fixed_s": {str(w): short[w] - runs * per_run[w] for w in walls},
+            "first_sweep_s": {str(w): t for w, t in first.items()},  # a sweep of w seeds, the first with w workers
+            "exponent": loglog_exponent(list(short), list(short.values())),
+            "efficiency": short[w_min] * w_min / (w_max * short[w_max]),
+            "per_run_efficiency": per_run[w_min] * w_min / (w_max * per_run[w_max])}
 
 
 # ----------------------------------------------------------------------------- history
@@ -264,7 +283,8 @@ def run_bench(quick: bool = False) -> dict:
     contact = contact_cost()
     log(f"contact / free flight CPU per sim s x{contact['ratio']:.2f}")
     sweep = sweep_scaling()
-    log("sweep " + ", ".join(f"{w} workers {t:.1f} s" for w, t in sweep["wall_s"].items()))
+    log("sweep " + ", ".join(f"{w} workers {t:.1f} s ({sweep['per_run_s'][w]:.2f} s a run beyond "
+                             f"{sweep['fixed_s'][w]:.1f} s)" for w, t in sweep["wall_s"].items()))
     out = {
         "mj_step_per_s": steps,
         "twin_realtime_factor": rtf["twin_realtime_factor"],
