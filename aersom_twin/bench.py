@@ -269,7 +269,8 @@ def run_bench(quick: bool = False) -> dict:
     t0 = time.perf_counter()
     log = lambda msg: sys.stderr.write(f"bench: {msg} ({time.perf_counter() - t0:.0f} s)\n")  # noqa: E731
     steps = mj_step_per_s(duration_s=0.5 if quick else 2.0)
-    log(f"mj_step {steps:.0f}/s")
+    steps_cpu = mj_step_per_s(duration_s=0.5 if quick else 2.0, cpu_time=True)
+    log(f"mj_step {steps:.0f}/s ({steps_cpu:.0f} per CPU second)")
     aero = aero_overhead_pct(duration_s=1.0 if quick else 4.0)
     log(f"aerodynamics +{aero:.1f} % plant cost")
     rtf = realtime_factors(repeats=1)
@@ -291,6 +292,10 @@ def run_bench(quick: bool = False) -> dict:
         "twin_realtime_factor_recording": rtf["twin_realtime_factor_recording"],
         # physics steps the recording twin completes per wall second over bare mj_step's rate
         "ratio_to_bare_physics": rtf["twin_realtime_factor_recording"] * PAPER_ROBOT.sim.physics_rate_hz / steps,
+        # the same in process CPU time on both sides: what other load on a shared machine disturbs least
+        "ratio_to_bare_physics_cpu": rtf["sim_time_s"] * PAPER_ROBOT.sim.physics_rate_hz
+        / rtf["cpu_time_recording_s"] / steps_cpu,
+        "mj_step_per_cpu_s": steps_cpu,
         "recording_overhead_pct": rtf["recording_overhead_pct"],
         "recording_overhead_cpu_pct": rtf["recording_overhead_cpu_pct"],
         # plant cost with aerodynamics on over off, same run, side by side (sim.timing.aero_overhead_pct)
