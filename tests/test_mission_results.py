@@ -60,8 +60,9 @@ def test_run_result_is_a_run_outcome_with_its_costs():
                     wall_time_s=0.5, recording="r.mcap")
     assert isinstance(res, RunOutcome) and not res.ok and res.realtime_factor == 4.0
     assert list(res.as_json()) == ["mission", "status", "reason", "sim_time_s", "wall_time_s", "realtime_factor",
-                                   "recording", "metrics", "seed", "cpu_time_s", "sink_time_s", "sink_cpu_s"]
-    assert res.as_json()["metrics"] == METRICS
+                                   "recording", "metrics", "seed", "cpu_time_s", "sink_time_s", "sink_cpu_s",
+                                   "physics_warnings"]
+    assert res.as_json()["metrics"] == METRICS and res.as_json()["physics_warnings"] == {}
 
 
 def test_index_entries_round_trip_their_json():

@@ -133,6 +133,23 @@ def test_runaway_simulation_aborts():
     assert res.status == "aborted" and res.reason.startswith("simulation diverged")
 
 
+def test_a_state_mujoco_had_to_reset_aborts_the_run_and_its_warnings_are_kept(tmp_path):
+    """A huge velocity mid-run (MuJoCo resets its data rather than step it): the run aborts naming it,
+    and the result, its JSON and the recording's metadata carry MuJoCo's warning counts."""
+    r = MissionRunner(loaded(), sinks=[McapRecorder(tmp_path)])
+    r.start()
+    r.step(20)
+    assert r.result is None and r.twin.warnings() == {}
+    r.twin.data.qvel[r.twin.addr.d_free] = 1e12
+    r.step(5)
+    res = r.result
+    assert res.status == "aborted" and "after t = 0.1000 s (bad qvel" in res.reason, res.reason
+    assert res.reason.startswith("simulation diverged")
+    assert res.physics_warnings == {"mjWARN_BADQVEL": 1} == res.as_json()["physics_warnings"]
+    md = Recording.open(res.recording).metadata["aersom.result"]
+    assert json.loads(md["physics_warnings"]) == {"mjWARN_BADQVEL": 1} and md["status"] == "aborted"
+
+
 def test_runner_api_for_the_dashboard():
     seen = []
     r = MissionRunner(loaded(), listeners=(lambda run: seen.append(run.progress),))

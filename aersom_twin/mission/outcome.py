@@ -7,7 +7,7 @@ Imports mission.results only.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from aersom_twin.mission.results import MissionMetrics
@@ -44,6 +44,9 @@ class RunResult(RunOutcome):
     # wall time spent in the sinks (recording: drawing data, file writes, flushes, close) within wall_time_s
     sink_time_s: float = 0.0
     sink_cpu_s: float = 0.0  # CPU time spent in the sinks, within cpu_time_s
+    # MuJoCo's warnings over the run (name -> count, e.g. mjWARN_CONTACTFULL: contacts dropped for want of
+    # room, physics not to be trusted); empty for a clean run
+    physics_warnings: dict[str, int] = field(default_factory=dict)
 
     @property
     def realtime_factor(self) -> float:
@@ -54,7 +57,8 @@ class RunResult(RunOutcome):
                 "sim_time_s": self.sim_time_s, "wall_time_s": self.wall_time_s,
                 "realtime_factor": self.realtime_factor, "recording": self.recording,
                 "metrics": self.metrics.as_json(), "seed": self.seed, "cpu_time_s": self.cpu_time_s,
-                "sink_time_s": self.sink_time_s, "sink_cpu_s": self.sink_cpu_s}
+                "sink_time_s": self.sink_time_s, "sink_cpu_s": self.sink_cpu_s,
+                "physics_warnings": dict(self.physics_warnings)}
 
 
 __all__ = ["RunOutcome", "RunResult", "STATUSES"]

@@ -457,7 +457,12 @@ class MissionRunner:
                          wall_time_s=time.perf_counter() - self._wall0 - self._wall_paused + self._prep_s,
                          seed=self.seed, metrics=metrics, cpu_time_s=time.process_time() - self._cpu0,
                          sink_time_s=self._sink_clock.wall_s, sink_cpu_s=self._sink_clock.cpu_s,
-                         recording=next((str(s.path) for s in self.sinks if getattr(s, "path", None)), None))
+                         recording=next((str(s.path) for s in self.sinks if getattr(s, "path", None)), None),
+                         physics_warnings=self._physics_warnings())
+
+    def _physics_warnings(self) -> dict[str, int]:
+        warnings = getattr(self.twin, "warnings", None)  # a stand-in twin (tests, the dashboard's) may have none
+        return dict(warnings()) if callable(warnings) else {}
 
     # ------------------------------------------------------------------ blocking use
     def run(self, *, progress: Callable[[MissionRunner], None] | None = None,

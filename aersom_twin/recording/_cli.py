@@ -81,6 +81,9 @@ def _run(args: argparse.Namespace) -> int:
     else:
         print(f"{res.mission}: {res.status}{': ' + res.reason if res.reason else ''}  sim {res.sim_time_s:.2f} s, "
               f"wall {res.wall_time_s:.2f} s ({res.realtime_factor:.1f}x real time)  recording {res.recording}")
+    if res.physics_warnings:  # on stderr with --json too: the physics of this run is not to be trusted
+        sys.stderr.write(f"{res.mission}: MuJoCo warned during the run: "
+                         + ", ".join(f"{k} x{n}" for k, n in res.physics_warnings.items()) + "\n")
     if not res.ok:
         return fail(f"{res.mission}: {res.status}: {res.reason}")
     return 0

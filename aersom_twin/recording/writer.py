@@ -333,6 +333,7 @@ class McapRecorder:
                 "status": result.status, "reason": result.reason, "sim_time_s": repr(result.sim_time_s),
                 "wall_time_s": repr(result.wall_time_s),
                 "metrics": json.dumps(result.metrics.as_json(), allow_nan=False),
+                "physics_warnings": json.dumps(result.physics_warnings),
             })
             w.finish()
         except OSError as exc:  # the .part stays; recover_recordings finishes it once there is room
