@@ -421,3 +421,22 @@ def test_an_exception_outside_the_step_also_aborts_the_mission(dash, monkeypatch
     _fail_once(monkeypatch, dash.live, "_take_snapshot", "injected snapshot failure")
     _assert_ended_aborted(dash, runner, "twin failed: RuntimeError: injected snapshot failure")
     _launch_again_runs(dash)
+
+
+def test_mujocos_warnings_on_the_live_twin_show_in_the_status_panel(dash):
+    """A warning MuJoCo counts on the live twin (here: contacts it had no room for) is named in the
+    Status panel, since what the twin shows may then be wrong; with the count back at zero (as after
+    a reset) the line goes."""
+    import mujoco
+
+    live = dash.live
+    with dash.control:
+        live.twin.data.warning[mujoco.mjtWarning.mjWARN_CONTACTFULL].number = 3
+    wait_until(lambda: live.snapshot.physics_warnings == {"mjWARN_CONTACTFULL": 3}, 30, "the warning in a snapshot")
+    dash.status.refresh()
+    assert "**MuJoCo warned**: CONTACTFULL x3" in dash.status.text.content
+    with dash.control:
+        live.twin.data.warning[mujoco.mjtWarning.mjWARN_CONTACTFULL].number = 0
+    wait_until(lambda: live.snapshot.physics_warnings == {}, 30, "a clean snapshot")
+    dash.status.refresh()
+    assert "MuJoCo warned" not in dash.status.text.content

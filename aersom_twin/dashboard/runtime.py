@@ -18,7 +18,7 @@ import time
 import traceback
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
@@ -110,7 +110,8 @@ class LiveSnapshot:
     ``rtf`` real-time factor over the last few seconds (nan until measured); ``driver`` name of
     the active driver; ``diverged`` why the twin stopped, or None; ``error`` the last loop error
     in words (or None); ``reference_p_IB`` the flight reference position (3,) in I the flight
-    controller tracks now (None without a flight controller); ``progress`` the driver's."""
+    controller tracks now (None without a flight controller); ``progress`` the driver's;
+    ``physics_warnings`` MuJoCo's warning counts since the twin's last reset (name -> count)."""
 
     t_s: float
     wall_s: float
@@ -124,6 +125,7 @@ class LiveSnapshot:
     error: str | None
     reference_p_IB: np.ndarray | None = None
     progress: DriverProgress | None = None
+    physics_warnings: dict[str, int] = field(default_factory=dict)
 
 
 class History:
@@ -414,4 +416,5 @@ class LiveTwin:
             error=self.error,
             reference_p_IB=None if ref is None else np.asarray(ref.p_IB_d, dtype=float),
             progress=self.driver.progress(),
+            physics_warnings=warnings() if callable(warnings := getattr(twin, "warnings", None)) else {},
         )

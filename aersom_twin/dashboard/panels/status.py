@@ -84,6 +84,10 @@ class StatusPanel:
             lines.append(f"**Twin stopped**: {snap.diverged} (Twin ▸ Reset twin)")
         if snap.error:
             lines.append(f"last error: {snap.error}")
+        if snap.physics_warnings:  # e.g. contacts dropped for want of room: what the twin shows may be wrong
+            lines.append("**MuJoCo warned**: " + ", ".join(f"{k.removeprefix('mjWARN_')} x{n}"
+                                                           for k, n in snap.physics_warnings.items())
+                         + " (the physics since the last reset may be wrong)")
         text = "\n\n".join(lines)
         if text != self.text.content:
             self.text.content = text
