@@ -8,7 +8,7 @@ point at a time, so that nothing of size N x (p+1)(q+1) is ever stored. Imports 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, uint64
 
 _JIT = dict(cache=True, error_model="numpy")  # IEEE division (inf/nan), as numpy arrays give
 # Per-point helpers inlined into their loops: a call passing arrays costs numba a reference count
@@ -265,27 +265,35 @@ def normal_distances(ku, kv, p, q, Pw, X, uv, dist):
 
 @njit(**_JIT)
 def banded_cholesky_solve(abT, B):
-    """Solve A X = B for a symmetric positive definite banded A, given as abT (n, bw + 1) with
-    abT[J, bw + I - J] = A[I, J] for J - bw <= I <= J (the transpose of LAPACK's upper banded form,
-    so that a column lies together in memory), and B (n, r). Factors A = U^T U in place in abT (U
+    """Solve A X = B for a symmetric positive definite banded A, given as abT (n, bw + 1) C-contiguous
+    with abT[J, bw + I - J] = A[I, J] for J - bw <= I <= J (the transpose of LAPACK's upper banded
+    form, so that a column lies together in memory), and B (n, r). Factors A = U^T U in place in abT (U
     upper, same storage) and returns (X (n, r), info): info 0, or j + 1 when the leading (j + 1)
     minor is not positive definite (X then undefined). One thread, no BLAS: the fit's systems
     are small (n <= a few thousand, bw ~ 3 nv) and the shared machines' BLAS threads only wait."""
     n, w = abT.shape
     bw = w - 1
+    # the factorisation on the flat storage with unsigned indices: numba checks a signed index for
+    # wrap-around on every access, which kept the inner product from running at speed (21 -> 13 ms
+    # for the 100k-point fit's 1600 x 124 band, the same operations in the same order)
+    flat = abT.reshape(-1)
     for j in range(n):
         k0 = max(0, j - bw)
+        oj = uint64(j * w + bw - j)  # U[k, j] = flat[oj + k]
         for i in range(k0, j + 1):
-            s = abT[j, bw + i - j]
-            oi, oj = bw - i, bw - j  # U[k, i] = abT[i, oi + k], U[k, j] = abT[j, oj + k]
-            for k in range(max(k0, i - bw), i):
-                s -= abT[i, oi + k] * abT[j, oj + k]
+            oi = uint64(i * w + bw - i)  # U[k, i] = flat[oi + k]
+            at = uint64(j * w + bw + i - j)  # A[i, j], then U[i, j]
+            s = flat[at]
+            k, stop = uint64(max(k0, i - bw)), uint64(i)
+            while k < stop:
+                s -= flat[oi + k] * flat[oj + k]
+                k += uint64(1)
             if i < j:
-                abT[j, bw + i - j] = s / abT[i, bw]
+                flat[at] = s / flat[uint64(i * w + bw)]
             else:
                 if not s > 0.0:
                     return np.empty_like(B), j + 1
-                abT[j, bw] = np.sqrt(s)
+                flat[at] = np.sqrt(s)
     r = B.shape[1]
     X = B.copy()
     for j in range(n):  # U^T y = b
