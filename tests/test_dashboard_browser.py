@@ -131,15 +131,20 @@ def test_scene_shows_the_robot(page):
 
 def test_a_second_tab_sees_the_same_twin_and_closing_it_stops_nothing(page, served):
     second = page.context.new_page()
+    opened = time.monotonic()
     second.goto(served.url)
     second.get_by_text("Sim time").first.wait_for(timeout=SLOW_BROWSER_TIMEOUT_MS)
     time.sleep(1.0)
-    # one shared twin: the second tab is not behind the first (a twin of its own would have
-    # started at 0 when the tab opened), and the first tab's display then reaches the second's
-    # reading (a browser busy rendering in software shows the shared clock late, not another one)
+    # one shared twin: the second tab's clock reaches the first's (a browser busy rendering the
+    # scene in software shows the shared clock late, by seconds on a loaded machine), and gets
+    # there sooner than a twin of its own, started at 0 when the tab opened, could have (the twin
+    # runs at real time); the first tab's display then reaches the second's reading
     t1a = sim_time(page)
-    t2 = sim_time(second)
+    deadline = time.monotonic() + 15.0
+    while (t2 := sim_time(second)) < t1a - 0.6 and time.monotonic() < deadline:
+        time.sleep(0.25)
     assert t2 >= t1a - 0.6
+    assert t2 > 1.1 * (time.monotonic() - opened) + 0.6, "the second tab's clock is one started when it opened"
     deadline = time.monotonic() + 15.0
     while (t1b := sim_time(page)) < t2 - 0.6 and time.monotonic() < deadline:
         time.sleep(0.25)
