@@ -263,13 +263,11 @@ def run_bench(quick: bool = False) -> dict:
     from aersom_twin.params import PAPER_ROBOT
     from aersom_twin.perception._bench import nurbs_fit_times_s
     from aersom_twin.recording.bench import realtime_factors
-    from aersom_twin.sim import mj_step_per_s
-    from aersom_twin.sim.timing import aero_overhead_pct
+    from aersom_twin.sim.timing import aero_overhead_pct, mj_step_rates
 
     t0 = time.perf_counter()
     log = lambda msg: sys.stderr.write(f"bench: {msg} ({time.perf_counter() - t0:.0f} s)\n")  # noqa: E731
-    steps = mj_step_per_s(duration_s=0.5 if quick else 2.0)
-    steps_cpu = mj_step_per_s(duration_s=0.5 if quick else 2.0, cpu_time=True)
+    steps, steps_cpu = mj_step_rates(duration_s=0.5 if quick else 2.0)  # wall and CPU time, the same bursts
     log(f"mj_step {steps:.0f}/s ({steps_cpu:.0f} per CPU second)")
     aero = aero_overhead_pct(duration_s=1.0 if quick else 4.0)
     log(f"aerodynamics +{aero:.1f} % plant cost")

@@ -10,7 +10,8 @@ import time
 
 import numpy as np
 
-from aersom_twin.sim import ModelConfig, Twin, TwinConfig, mj_step_per_s
+from aersom_twin.sim import ModelConfig, Twin, TwinConfig
+from aersom_twin.sim.timing import mj_step_rates
 
 
 def twin_step_per_s(duration_s: float = 2.0, clock=time.perf_counter) -> float:
@@ -27,9 +28,8 @@ def twin_step_per_s(duration_s: float = 2.0, clock=time.perf_counter) -> float:
 
 
 def main() -> None:
-    bare = mj_step_per_s(3.0)
+    bare, bare_cpu = mj_step_rates(3.0)  # wall and CPU time over the same bursts
     tw = twin_step_per_s(3.0)
-    bare_cpu = mj_step_per_s(3.0, cpu_time=True)
     tw_cpu = twin_step_per_s(3.0, clock=time.process_time)
     load1 = os.getloadavg()[0]
     print(json.dumps({"mj_step_per_s": round(bare), "twin_step_per_s": round(tw), "twin_over_bare": round(tw / bare, 3),

@@ -33,8 +33,7 @@ def _q(R: np.ndarray) -> list[float]:
     """wxyz (w >= 0) of a rotation matrix as a list: geometry.quat_from_matrix's Shepperd method on
     plain floats (this runs five times per 5 ms tick; the numpy version costs ~8x more and differs
     in last bits; tests/test_mission_geometry.py checks they agree)."""
-    (a, b, c), (d, e, f), (g, h, i) = R.tolist() if type(R) is np.ndarray and R.dtype is _F64 else \
-        np.asarray(R, dtype=float).tolist()
+    (a, b, c), (d, e, f), (g, h, i) = _l(R)
     tr = a + e + i
     if tr > 0.0:
         s = math.sqrt(tr + 1.0) * 2.0

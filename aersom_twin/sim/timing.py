@@ -17,15 +17,14 @@ from aersom_twin.sim.model_config import ModelConfig
 TICK_S = 0.005  # the mission runner's tick (mission.runner.TICK_S)
 
 
-def mj_step_per_s(duration_s: float = 2.0, config: ModelConfig | None = None, cpu_time: bool = False,
-                  robot: RobotParams = PAPER_ROBOT) -> float:
+def mj_step_rates(duration_s: float = 2.0, config: ModelConfig | None = None,
+                  robot: RobotParams = PAPER_ROBOT) -> tuple[float, float]:
     """Bare ``mj_step`` rate of the full model (gripper, soft arm, floor) as the twin flies:
     hovering open loop on the allocated rotor speeds, gripper open, nothing in contact (and, as
     in the twin's flight, collision detection off: the twin disables it while the floor is out of
-    reach, and that flag is still set when MuJoCo is timed alone); steps per
-    second of wall time (``cpu_time``: per second of this process's CPU time, which a busy shared
-    machine disturbs less)."""
-    clock = time.process_time if cpu_time else time.perf_counter
+    reach, and that flag is still set when MuJoCo is timed alone); (steps per second of wall time,
+    steps per second of this process's CPU time, which a busy shared machine disturbs less), both
+    over the same 100-step bursts, ``duration_s`` of wall time in all."""
     twin = build_twin(TwinConfig(robot=robot, model=config or ModelConfig(), p_IB0_m=(0.0, 0.0, 50.0)))
     twin.set_command(rotor_speed_cmd_rad_s=twin.omega.copy())  # hold the hover speeds
     twin.step(0.2)  # the plant's controls in place; then MuJoCo alone, in 0.1 s bursts from this
@@ -33,15 +32,23 @@ def mj_step_per_s(duration_s: float = 2.0, config: ModelConfig | None = None, cp
     spec = mujoco.mjtState.mjSTATE_INTEGRATION
     state = np.empty(mujoco.mj_stateSize(m, spec))
     mujoco.mj_getState(m, d, state, spec)
-    n, busy = 0, 0.0
-    while busy < duration_s:
+    n, wall, cpu = 0, 0.0, 0.0
+    while wall < duration_s:
         mujoco.mj_setState(m, d, state, spec)
-        t0 = clock()
+        w0, c0 = time.perf_counter(), time.process_time()
         for _ in range(100):
             mujoco.mj_step(m, d)
-        busy += clock() - t0
+        wall += time.perf_counter() - w0
+        cpu += time.process_time() - c0
         n += 100
-    return n / busy
+    return n / wall, n / max(cpu, 1e-9)
+
+
+def mj_step_per_s(duration_s: float = 2.0, config: ModelConfig | None = None, cpu_time: bool = False,
+                  robot: RobotParams = PAPER_ROBOT) -> float:
+    """``mj_step_rates``' wall-time rate, or with ``cpu_time`` its CPU-time rate."""
+    per_wall_s, per_cpu_s = mj_step_rates(duration_s, config, robot)
+    return per_cpu_s if cpu_time else per_wall_s
 
 
 HOVER_WINDOW_S = 0.5  # open loop, a twin drifts off hover (1 m in 5 s) and falls after ~20 s: restarted this often
@@ -73,4 +80,4 @@ def aero_overhead_pct(duration_s: float = 2.0, robot: RobotParams = PAPER_ROBOT)
     return 100.0 * (best[0] / best[1] - 1.0)
 
 
-__all__ = ["aero_overhead_pct", "mj_step_per_s"]
+__all__ = ["aero_overhead_pct", "mj_step_per_s", "mj_step_rates"]
